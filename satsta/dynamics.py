@@ -1,0 +1,134 @@
+"""Fossen's 6-DOF vehicle model, eqs. (1)-(7) of the paper.
+
+Body frame, eq. (1):  M ν̇ + C(ν)ν + D(ν)ν + g(η) = τ + w
+Earth frame, eq. (3): M_η η̈ + C_η η̇ + D_η η̇ + g_η = J⁻ᵀ τ + J⁻ᵀ w
+Control-affine form, eq. (7): η̈ = F̂ + Ĝ τ + d, where (errata, NOTES.md §1) Ĝ maps
+the body-frame wrench τ to η̈.
+
+All functions are pure; they take a :class:`~satsta.vehicle.Vehicle`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from satsta.kinematics import jacobian, jacobian_dot, jacobian_inv, rotation, skew
+
+if TYPE_CHECKING:
+    from satsta.vehicle import Vehicle
+
+
+def rigid_body_mass(v: Vehicle) -> np.ndarray:
+    """M_RB about the body origin, with the CG at r_g (Fossen 2011, eq. 3.44)."""
+    s = skew(v.r_g)
+    out = np.zeros((6, 6))
+    out[:3, :3] = v.mass * np.eye(3)
+    out[:3, 3:] = -v.mass * s
+    out[3:, :3] = v.mass * s
+    # Parallel-axis theorem: inertia about the origin from inertia about the CG.
+    out[3:, 3:] = v.inertia - v.mass * s @ s
+    return out
+
+
+def mass_matrix(v: Vehicle) -> np.ndarray:
+    """M = M_RB + M_A of eq. (1); M_A = diag(added_mass)."""
+    return rigid_body_mass(v) + np.diag(v.added_mass)
+
+
+def coriolis_of(m: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """The Coriolis-centripetal matrix of a symmetric inertia ``m`` (Fossen 2011, Thm 3.2).
+
+    Skew-symmetric for every ν, so that νᵀ C(ν) ν = 0: it moves energy between
+    DOFs and never adds or removes it.
+    """
+    a = skew(m[:3, :3] @ nu[:3] + m[:3, 3:] @ nu[3:])
+    b = skew(m[3:, :3] @ nu[:3] + m[3:, 3:] @ nu[3:])
+    out = np.zeros((6, 6))
+    out[:3, 3:] = -a
+    out[3:, :3] = -a
+    out[3:, 3:] = -b
+    return out
+
+
+def coriolis(v: Vehicle, nu: np.ndarray) -> np.ndarray:
+    """C(ν) = C_RB(ν) + C_A(ν) of eq. (1); linear in the inertia, so one call on M."""
+    return coriolis_of(v.M, nu)
+
+
+def damping(v: Vehicle, nu: np.ndarray) -> np.ndarray:
+    """D(ν) = D_l + D_q |ν| of eq. (1), diagonal."""
+    return np.diag(v.linear_damping + v.quadratic_damping * np.abs(nu))
+
+
+def restoring(v: Vehicle, eta: np.ndarray) -> np.ndarray:
+    """g(η) of eq. (1): weight at r_g and buoyancy at r_b, in the body frame (Fossen 2011, 4.5).
+
+    With k = Rᵀ e_z the earth's down axis in body coordinates, the weight is W k at
+    r_g and the buoyancy −B k at r_b, so g = −[(W − B) k; (W r_g − B r_b) × k].
+    """
+    k = rotation(eta[3], eta[4], eta[5])[2]
+    lever = v.weight * v.r_g - v.buoyancy * v.r_b
+    out = np.empty(6)
+    out[:3] = (v.buoyancy - v.weight) * k
+    out[3:] = skew(k) @ lever  # −(lever × k) = k × lever
+    return out
+
+
+def body_acceleration(
+    v: Vehicle, eta: np.ndarray, nu: np.ndarray, tau: np.ndarray, w: np.ndarray | None = None
+) -> np.ndarray:
+    """ν̇ from eq. (1): M⁻¹ [τ + w − C(ν)ν − D(ν)ν − g(η)]."""
+    rhs = tau - coriolis(v, nu) @ nu - (v.linear_damping + v.quadratic_damping * np.abs(nu)) * nu
+    rhs -= restoring(v, eta)
+    if w is not None:
+        rhs += w
+    return v.M_inv @ rhs
+
+
+def eta_dot(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """η̇ = J(η) ν, eq. (2)."""
+    return jacobian(eta) @ nu
+
+
+@dataclass(frozen=True)
+class EarthFrameTerms:
+    """The matrices of eq. (3) at one (η, ν)."""
+
+    M: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    g: np.ndarray
+    J: np.ndarray
+    J_inv: np.ndarray
+
+
+def earth_frame_terms(v: Vehicle, eta: np.ndarray, nu: np.ndarray) -> EarthFrameTerms:
+    """M_η, C_η (with the J̇ term), D_η and g_η of eq. (3)."""
+    j = jacobian(eta)
+    j_inv = jacobian_inv(eta)
+    j_inv_t = j_inv.T
+    m = v.M
+    c_body = coriolis(v, nu) - m @ j_inv @ jacobian_dot(eta, nu)
+    return EarthFrameTerms(
+        M=j_inv_t @ m @ j_inv,
+        C=j_inv_t @ c_body @ j_inv,
+        D=j_inv_t @ damping(v, nu) @ j_inv,
+        g=j_inv_t @ restoring(v, eta),
+        J=j,
+        J_inv=j_inv,
+    )
+
+
+def control_affine(v: Vehicle, eta: np.ndarray, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """F̂(z) and Ĝ(z) of eq. (7), with η̈ = F̂ + Ĝ τ + d.
+
+    Following the errata (NOTES.md §1), Ĝ = M̂_η⁻¹ J⁻ᵀ maps the body-frame wrench τ.
+    """
+    t = earth_frame_terms(v, eta, nu)
+    eta_d = t.J @ nu
+    m_inv = np.linalg.inv(t.M)
+    f = -m_inv @ (t.C @ eta_d + t.D @ eta_d + t.g)
+    return f, m_inv @ t.J_inv.T

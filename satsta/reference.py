@@ -1,0 +1,167 @@
+"""The reference closed loop: a small pure-Python simulation, the oracle for the FMUs.
+
+The plant is eqs. (1)-(2) with thruster allocation, force limits and first-order
+thruster lag, integrated with fixed-step RK4. The controller is sampled every
+``controller.period`` seconds and its output held in between (zero-order hold).
+It favours clarity over speed; the co-simulation of the FMUs is the fast path.
+
+Plant state: x = [η (6), ν (6), f (n thruster forces)], with f(0) = 0 unless given.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from satsta.dynamics import body_acceleration
+from satsta.kinematics import jacobian
+from satsta.laws import Controller
+from satsta.thrusters import allocate, time_constants
+from satsta.trajectory import Trajectory
+from satsta.vehicle import Vehicle
+
+DisturbanceFn = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class ReferenceResult:
+    """Samples of one reference run, one row per recorded time.
+
+    ``tau_cmd`` is the held controller output; ``tau`` the wrench the thrusters
+    actually produce (after limits and lag); ``w`` the external disturbance.
+    """
+
+    t: np.ndarray
+    eta: np.ndarray
+    nu: np.ndarray
+    eta_dot: np.ndarray
+    eta_d: np.ndarray
+    tau_cmd: np.ndarray
+    tau: np.ndarray
+    f: np.ndarray
+    w: np.ndarray
+
+
+def plant_derivative(
+    v: Vehicle,
+    x: np.ndarray,
+    f_cmd: np.ndarray,
+    w: np.ndarray,
+    lagged: np.ndarray,
+    tc: np.ndarray,
+) -> np.ndarray:
+    """ẋ of the plant: eq. (2), eq. (1) with τ = B f, and ḟ = (f_cmd − f)/T."""
+    eta, nu, f = x[:6], x[6:12], x[12:]
+    out = np.empty_like(x)
+    out[:6] = jacobian(eta) @ nu
+    out[6:12] = body_acceleration(v, eta, nu, v.B @ f, w)
+    out[12:] = np.where(lagged, (f_cmd - f) / np.where(lagged, tc, 1.0), 0.0)
+    return out
+
+
+def rk4_step(v: Vehicle, x: np.ndarray, f_cmd: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:
+    """One classical RK4 step of the plant with f_cmd and w held over the step."""
+    tc = time_constants(v)
+    lagged = tc > 0.0
+    k1 = plant_derivative(v, x, f_cmd, w, lagged, tc)
+    k2 = plant_derivative(v, x + 0.5 * dt * k1, f_cmd, w, lagged, tc)
+    k3 = plant_derivative(v, x + 0.5 * dt * k2, f_cmd, w, lagged, tc)
+    k4 = plant_derivative(v, x + dt * k3, f_cmd, w, lagged, tc)
+    return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def _ratio(name: str, big: float, small: float) -> int:
+    n = round(big / small)
+    if n < 1 or abs(n * small - big) > 1e-9 * big:
+        raise ValueError(f"{name} ({big} s) must be a whole multiple of the plant step ({small} s)")
+    return n
+
+
+def simulate_reference(
+    plant: Vehicle,
+    controller: Controller,
+    trajectory: Trajectory,
+    t_final: float,
+    step: float = 1e-3,
+    record_period: float = 0.01,
+    disturbance: DisturbanceFn | None = None,
+    eta0: np.ndarray | None = None,
+    nu0: np.ndarray | None = None,
+) -> ReferenceResult:
+    """Run ``controller`` against the true vehicle ``plant`` along ``trajectory``.
+
+    Parameters
+    ----------
+    plant : Vehicle
+        The true vehicle.
+    controller : Controller
+        The law; it holds the *estimated* vehicle. It is reset first.
+    trajectory : Trajectory
+        Gives ηd, η̇d, η̈d.
+    t_final : float
+        Duration, s.
+    step : float
+        RK4 step, s; the controller period and ``record_period`` must be multiples.
+    record_period : float
+        Interval between recorded rows, s.
+    disturbance : callable, optional
+        ``w(t, eta, nu)`` → external body wrench (6,), held over each RK4 step.
+    eta0, nu0 : ndarray, optional
+        Initial pose (default: ηd(0)) and body velocity (default: 0).
+
+    Returns
+    -------
+    ReferenceResult
+    """
+    if not step > 0.0:
+        raise ValueError(f"step: must be positive, got {step}")
+    n_ctrl = _ratio("controller period", controller.period, step)
+    n_rec = _ratio("record_period", record_period, step)
+    n_steps = round(t_final / step)
+    n_thr = len(plant.thrusters)
+    controller.reset()
+    x = np.zeros(12 + n_thr)
+    x[:6] = trajectory.evaluate(0.0)[0] if eta0 is None else eta0
+    if nu0 is not None:
+        x[6:12] = nu0
+    instant = time_constants(plant) == 0.0
+
+    n_rows = n_steps // n_rec + 1
+    rec = {
+        k: np.zeros((n_rows, 6)) for k in ("eta", "nu", "eta_dot", "eta_d", "tau_cmd", "tau", "w")
+    }
+    rec_f = np.zeros((n_rows, n_thr))
+    t_rec = np.zeros(n_rows)
+    tau_cmd = np.zeros(6)
+    f_cmd = np.zeros(n_thr)
+    w = np.zeros(6)
+    row = 0
+    for k in range(n_steps + 1):
+        t = k * step
+        eta, nu = x[:6], x[6:12]
+        if k % n_ctrl == 0:
+            eta_d, eta_d_dot, eta_d_ddot = trajectory.evaluate(t)
+            eta_dot = jacobian(eta) @ nu
+            tau_cmd = controller.sample(eta, eta_dot, eta_d, eta_d_dot, eta_d_ddot)
+            f_cmd = allocate(plant, tau_cmd)
+            x[12:][instant] = f_cmd[instant]
+        w = np.zeros(6) if disturbance is None else np.asarray(disturbance(t, eta, nu), float)
+        if k % n_rec == 0:
+            t_rec[row] = t
+            rec["eta"][row] = eta
+            rec["nu"][row] = nu
+            rec["eta_dot"][row] = jacobian(eta) @ nu
+            rec["eta_d"][row] = trajectory.evaluate(t)[0]
+            rec["tau_cmd"][row] = tau_cmd
+            rec["tau"][row] = plant.B @ x[12:]
+            rec["w"][row] = w
+            rec_f[row] = x[12:]
+            row += 1
+        if k == n_steps:
+            break
+        x = rk4_step(plant, x, f_cmd, w, step)
+        if not np.all(np.isfinite(x)):
+            raise FloatingPointError(f"reference run diverged at t = {t + step:.3f} s")
+    return ReferenceResult(t=t_rec[:row], f=rec_f[:row], **{k: a[:row] for k, a in rec.items()})
