@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from satsta.dynamics import body_acceleration
-from satsta.kinematics import jacobian
+from satsta.kinematics import jacobian, jacobian_inv
 from satsta.laws import Controller
 from satsta.thrusters import allocate, time_constants
 from satsta.trajectory import Trajectory
@@ -29,7 +29,8 @@ DisturbanceFn = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
 class ReferenceResult:
     """Samples of one reference run, one row per recorded time.
 
-    ``tau_cmd`` is the held controller output; ``tau`` the wrench the thrusters
+    ``tau_cmd`` is the held controller output (body frame) and ``tau_eta_cmd`` the
+    same in the earth frame, J⁻ᵀ τ (the paper's plotted input); ``tau`` the wrench the thrusters
     actually produce (after limits and lag); ``w`` the external disturbance.
     """
 
@@ -39,6 +40,7 @@ class ReferenceResult:
     eta_dot: np.ndarray
     eta_d: np.ndarray
     tau_cmd: np.ndarray
+    tau_eta_cmd: np.ndarray
     tau: np.ndarray
     f: np.ndarray
     w: np.ndarray
@@ -130,11 +132,13 @@ def simulate_reference(
 
     n_rows = n_steps // n_rec + 1
     rec = {
-        k: np.zeros((n_rows, 6)) for k in ("eta", "nu", "eta_dot", "eta_d", "tau_cmd", "tau", "w")
+        k: np.zeros((n_rows, 6))
+        for k in ("eta", "nu", "eta_dot", "eta_d", "tau_cmd", "tau_eta_cmd", "tau", "w")
     }
     rec_f = np.zeros((n_rows, n_thr))
     t_rec = np.zeros(n_rows)
     tau_cmd = np.zeros(6)
+    tau_eta_cmd = np.zeros(6)
     f_cmd = np.zeros(n_thr)
     w = np.zeros(6)
     row = 0
@@ -145,6 +149,7 @@ def simulate_reference(
             eta_d, eta_d_dot, eta_d_ddot = trajectory.evaluate(t)
             eta_dot = jacobian(eta) @ nu
             tau_cmd = controller.sample(eta, eta_dot, eta_d, eta_d_dot, eta_d_ddot)
+            tau_eta_cmd = jacobian_inv(eta).T @ tau_cmd
             f_cmd = allocate(plant, tau_cmd)
             x[12:][instant] = f_cmd[instant]
         w = np.zeros(6) if disturbance is None else np.asarray(disturbance(t, eta, nu), float)
@@ -155,6 +160,7 @@ def simulate_reference(
             rec["eta_dot"][row] = jacobian(eta) @ nu
             rec["eta_d"][row] = trajectory.evaluate(t)[0]
             rec["tau_cmd"][row] = tau_cmd
+            rec["tau_eta_cmd"][row] = tau_eta_cmd
             rec["tau"][row] = plant.B @ x[12:]
             rec["w"][row] = w
             rec_f[row] = x[12:]
