@@ -17,7 +17,7 @@ import numpy as np
 
 from satsta.dynamics import body_acceleration
 from satsta.kinematics import jacobian, jacobian_inv
-from satsta.laws import Controller
+from satsta.laws import LAW_NAMES, Controller
 from satsta.thrusters import allocate, time_constants
 from satsta.trajectory import Trajectory
 from satsta.vehicle import Vehicle
@@ -171,3 +171,29 @@ def simulate_reference(
         if not np.all(np.isfinite(x)):
             raise FloatingPointError(f"reference run diverged at t = {t + step:.3f} s")
     return ReferenceResult(t=t_rec[:row], f=rec_f[:row], **{k: a[:row] for k, a in rec.items()})
+
+
+def compare_laws(
+    plant: Vehicle,
+    estimate: Vehicle,
+    gains: dict[str, object],
+    trajectory: Trajectory,
+    mask: np.ndarray,
+    t_final: float,
+    step: float = 1e-3,
+    laws: tuple[str, ...] = LAW_NAMES,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, ReferenceResult]:
+    """Run each law of ``laws`` on the same plant, estimate and trajectory.
+
+    ``gains`` maps a law name to its gains (see :func:`satsta.design.design_gains`);
+    ``progress`` is called with the law's name before each run.
+    """
+    period = estimate.control_period
+    out = {}
+    for law in laws:
+        if progress is not None:
+            progress(law)
+        controller = Controller(law, gains[law], estimate, mask, period)
+        out[law] = simulate_reference(plant, controller, trajectory, t_final, step=step)
+    return out

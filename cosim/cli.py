@@ -1,0 +1,185 @@
+"""The ``satsta`` command line.
+
+User mistakes (a bad preset name, a bad gain, an unreadable file) print one line
+``satsta: error: ...`` and exit with status 2; a failed gain check exits with 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+DOF_NAMES = ("x", "y", "z", "phi", "theta", "psi")
+
+
+class UserError(Exception):
+    """A mistake in the command line or in a file the user gave: reported in one line."""
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.replace(",", " ").split()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected numbers separated by commas, got {text!r}"
+        ) from None
+
+
+def _mask(text: str) -> np.ndarray:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    unknown = [n for n in names if n not in DOF_NAMES]
+    if unknown or not names:
+        raise argparse.ArgumentTypeError(
+            f"expected DOF names from {', '.join(DOF_NAMES)}, got {text!r}"
+        )
+    return np.array([n in names for n in DOF_NAMES])
+
+
+def _cmd_gains_check(args: argparse.Namespace) -> int:
+    from satsta.gains import check_gains
+
+    values = {k: getattr(args, k) for k in ("L", "k1", "k2", "k3", "delta")}
+    lengths = {len(v) for v in values.values()} - {1}
+    if len(lengths) > 1:
+        raise UserError(
+            "per-DOF values must all have the same length (or one value): "
+            + ", ".join(f"--{k} has {len(v)}" for k, v in values.items())
+        )
+    try:
+        report = check_gains(**{k: np.array(v) for k, v in values.items()},
+                             include_sta=not args.sat_sta_only)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    print(report.table())
+    if report.ok:
+        print("all conditions hold")
+        return 0
+    print(f"{len(report.failures)} condition(s) fail")
+    return 1
+
+
+def _load_design(vehicle_name: str, design: str | None):
+    from satsta.design import design_gains, load_design
+    from satsta.vehicle import load_vehicle
+
+    vehicle = load_vehicle(vehicle_name)
+    inputs = load_design(design or Path(vehicle_name).stem)
+    return vehicle, inputs, design_gains(vehicle, inputs)
+
+
+def _cmd_gains_design(args: argparse.Namespace) -> int:
+    from dataclasses import fields
+
+    _, _, gains = _load_design(args.vehicle, args.design)
+    for law, g in gains.items():
+        print(f"[{law}]")
+        for f in fields(g):
+            values = ", ".join(f"{v:.6g}" for v in getattr(g, f.name))
+            print(f"{f.name} = [{values}]")
+        print()
+    return 0
+
+
+def _cmd_reference(args: argparse.Namespace) -> int:
+    from satsta.metrics import tracking_metrics
+    from satsta.reference import compare_laws
+    from satsta.trajectory import nominal_depth_yaw
+
+    from cosim.tables import metrics_table
+
+    vehicle, _, gains = _load_design(args.vehicle, args.design)
+    trajectory = nominal_depth_yaw()
+    started = time.perf_counter()
+
+    def progress(law: str) -> None:
+        print(f"running {law} ({time.perf_counter() - started:.1f} s)", file=sys.stderr)
+
+    results = compare_laws(vehicle, vehicle, gains, trajectory, args.mask, trajectory.t_final,
+                           step=args.step, progress=progress)
+    metrics = {law: tracking_metrics(r.t, r.eta_d, r.eta, r.tau_eta_cmd)
+               for law, r in results.items()}
+    table = metrics_table(metrics)
+    print(f"Reference closed loop, {vehicle.name}, nominal depth + yaw trajectory, "
+          f"{trajectory.t_final:g} s, RK4 step {args.step:g} s, controller period "
+          f"{vehicle.control_period:g} s\n")
+    print(table)
+    if args.out is not None:
+        from cosim.files import write_text_atomic
+
+        args.out.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(args.out / "reference_metrics.md", table + "\n")
+        print(f"\nwrote {args.out / 'reference_metrics.md'}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``satsta`` command."""
+    parser = argparse.ArgumentParser(
+        prog="satsta",
+        description="Saturated super-twisting (Sat-STA) tracking control of underwater vehicles.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    ref = sub.add_parser(
+        "reference",
+        help="run the four laws in the pure-Python reference loop and print RMSE/INT",
+        description="Run Sat-STA, STA, adaptive STA and PID against the vehicle along the "
+        "nominal depth + yaw trajectory and print the paper's criteria (43)-(44).",
+    )
+    ref.add_argument("--vehicle", default="leonard", help="preset name or TOML path")
+    ref.add_argument("--design", default=None, help="gain-design TOML (default: the vehicle's)")
+    ref.add_argument("--step", type=float, default=0.005, help="RK4 step, s (default 0.005)")
+    ref.add_argument("--mask", type=_mask, default=_mask("z,psi"),
+                     help="controlled DOFs, e.g. z,psi (default)")
+    ref.add_argument("--out", type=Path, default=None, help="directory for the table")
+    ref.set_defaults(func=_cmd_reference)
+
+    gains = sub.add_parser("gains", help="check or design gains",
+                           description="Gain conditions (29) and Levant's; the design procedure.")
+    gsub = gains.add_subparsers(dest="gains_command", required=True, metavar="ACTION")
+    check = gsub.add_parser(
+        "check",
+        help="check gains against (29) and Levant's STA conditions",
+        description="Print which conditions hold, per DOF; exit 1 if any fails. Each option "
+        "takes one value or one per DOF, separated by commas.",
+    )
+    for name, what in (("L", "bound on the perturbation derivative, eq. (8)"),
+                       ("k1", "gain K1"), ("k2", "gain K2"), ("k3", "leakage K3, eq. (12)"),
+                       ("delta", "saturation level, eq. (13)")):
+        check.add_argument(f"--{name}", type=_floats, required=True, help=what)
+    check.add_argument("--sat-sta-only", action="store_true",
+                       help="check (29) only, not Levant's STA conditions")
+    check.set_defaults(func=_cmd_gains_check)
+    design = gsub.add_parser("design", help="print the designed gains of the four laws",
+                             description="Apply the design procedure (satsta.design).")
+    design.add_argument("--vehicle", default="leonard", help="preset name or TOML path")
+    design.add_argument("--design", default=None, help="gain-design TOML")
+    design.set_defaults(func=_cmd_gains_design)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``satsta`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    from satsta.design import DesignError
+    from satsta.laws import GainError
+    from satsta.vehicle import VehicleError
+
+    try:
+        return args.func(args)
+    except (UserError, VehicleError, GainError, DesignError, OSError) as exc:
+        print(f"satsta: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("satsta: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

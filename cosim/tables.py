@@ -1,0 +1,29 @@
+"""Tables of the paper's criteria: RMSE (43) and INT (44) per law, depth and yaw."""
+
+from __future__ import annotations
+
+import math
+
+from satsta.metrics import TrackingMetrics
+
+#: Column order and display names of the laws, as in the paper's Tables 2 and 3.
+LAW_TITLES = {"sta": "STA", "sat-sta": "Sat-STA", "asta": "Adaptive STA", "pid": "PID"}
+
+Z, PSI = 2, 5
+
+
+def metrics_table(metrics: dict[str, TrackingMetrics]) -> str:
+    """A Markdown table: one row per law; RMSE of z (m) and ψ (deg), INT of Z (N s) and N (N m s)."""
+    lines = [
+        "| law | RMSE z (m) | RMSE ψ (deg) | INT Z (N s) | INT N (N m s) |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for law, title in LAW_TITLES.items():
+        if law not in metrics:
+            continue
+        m = metrics[law]
+        lines.append(
+            f"| {title} | {m.rmse[Z]:.4f} | {math.degrees(m.rmse[PSI]):.4f} "
+            f"| {m.int[Z]:.0f} | {m.int[PSI]:.1f} |"
+        )
+    return "\n".join(lines)
