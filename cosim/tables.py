@@ -13,7 +13,7 @@ Z, PSI = 2, 5
 
 
 def metrics_table(metrics: dict[str, TrackingMetrics]) -> str:
-    """A Markdown table: one row per law; RMSE of z (m) and ψ (deg), INT of Z (N s) and N (N m s)."""
+    """A Markdown table, one row per law: RMSE of z (m) and ψ (deg), INT of Z and N."""
     lines = [
         "| law | RMSE z (m) | RMSE ψ (deg) | INT Z (N s) | INT N (N m s) |",
         "|---|---:|---:|---:|---:|",
