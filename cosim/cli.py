@@ -86,11 +86,10 @@ def _cmd_gains_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_reference(args: argparse.Namespace) -> int:
+    from cosim.tables import metrics_table
     from satsta.metrics import tracking_metrics
     from satsta.reference import compare_laws
     from satsta.trajectory import nominal_depth_yaw
-
-    from cosim.tables import metrics_table
 
     vehicle, _, gains = _load_design(args.vehicle, args.design)
     trajectory = nominal_depth_yaw()
