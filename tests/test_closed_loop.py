@@ -12,20 +12,9 @@ from satsta.laws import LAW_NAMES, Controller
 from satsta.metrics import tracking_metrics
 from satsta.reference import simulate_reference
 from satsta.trajectory import Segment, Trajectory, nominal_depth_yaw
-from satsta.vehicle import load_vehicle
 
 DEPTH_YAW = np.array([0, 0, 1, 0, 0, 1], bool)
 STEP = 0.01  # RK4 step: coarse enough to keep the suite fast, fine next to the 0.1 s thruster lag
-
-
-@pytest.fixture(scope="module")
-def leonard():
-    return load_vehicle("leonard")
-
-
-@pytest.fixture(scope="module")
-def gains(leonard):
-    return design_gains(leonard, load_design("leonard"))
 
 
 def _run(plant, estimate, gains, law, trajectory, t_final):

@@ -7,25 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from satsta.design import design_gains, load_design
 from satsta.dynamics import control_affine
 from satsta.kinematics import jacobian, jacobian_inv
 from satsta.laws import LAW_NAMES, Controller, GainError, make_controller, make_gains
-from satsta.vehicle import load_vehicle
 
 H = 0.05
 ALL = np.ones(6, bool)
 DEPTH_YAW = np.array([0, 0, 1, 0, 0, 1], bool)
-
-
-@pytest.fixture(scope="module")
-def leonard():
-    return load_vehicle("leonard")
-
-
-@pytest.fixture(scope="module")
-def gains(leonard):
-    return design_gains(leonard, load_design("leonard"))
 
 
 def _state(rng):
