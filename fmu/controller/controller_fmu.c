@@ -1,0 +1,195 @@
+/*
+ * controller_fmu.c - the AUVController FMU's adapter: its variables and the
+ * model_* functions of fmu/fmi2/model_interface.h, on top of laws.c.
+ *
+ * The law runs at its own sample period inside whatever communication step the
+ * master uses: at every sample instant t0 + k*sample_period that falls in
+ * [t, t + h) it computes tau_cmd from the inputs set before the step, and holds
+ * tau_cmd in between (zero-order hold). With a communication step no longer
+ * than the sample period and aligned with it, the result does not depend on
+ * the master's step.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "../fmi2/variables.h"
+#include "../shared/defaults.h"
+#include "../shared/vehicle_vars.h"
+#include "laws.h"
+
+struct ModelInstance_ {
+    /* parameters */
+    int law;
+    double sample_period;
+    int mask[6];
+    LawGains gains;
+    VehicleParams vehicle; /* the estimated vehicle */
+    /* inputs */
+    double eta[6], eta_dot[6], eta_d[6], eta_d_dot[6], eta_d_ddot[6];
+    /* outputs */
+    double tau_cmd[6], sigma[6], integral[6], k1[6];
+    /* internal */
+    LawController ctrl;
+    double t0;          /* time of the first sample */
+    long long samples;  /* samples taken; the next is at t0 + samples * sample_period */
+};
+
+typedef struct ModelInstance_ Controller;
+
+#define IN6(NAME, VR, FIELD, UL, UA, DESC)                                                       \
+    VAR_REAL6(NAME, VR, Controller, FIELD, VAR_INPUT, VAR_CONTINUOUS, VAR_INITIAL_NONE, UL, UA,  \
+              DESC)
+#define OUT6(NAME, VR, FIELD, UL, UA, DESC)                                                      \
+    VAR_REAL6(NAME, VR, Controller, FIELD, VAR_OUTPUT, VAR_DISCRETE, VAR_INITIAL_CALCULATED, UL,  \
+              UA, DESC)
+#define GAIN6(NAME, ID, UL, UA, DESC)                                                            \
+    VAR_REAL6(NAME, 300 + 10 * (ID), Controller, gains.value[ID], VAR_PARAMETER, VAR_FIXED,       \
+              VAR_INITIAL_EXACT, UL, UA, DESC)
+#define MASK_(I)                                                                                 \
+    {"mask[" #I "]", 9 + (I), MODEL_TYPE_BOOLEAN, VAR_PARAMETER, VAR_FIXED, VAR_INITIAL_EXACT,    \
+     offsetof(Controller, mask[(I) - 1]), NULL, "this DOF is controlled", 1, 0}
+
+static const VarInfo variables[] = {
+    {"law", 1, MODEL_TYPE_INTEGER, VAR_PARAMETER, VAR_FIXED, VAR_INITIAL_EXACT,
+     offsetof(Controller, law), NULL, "control law: 0 = sat-sta, 1 = sta, 2 = asta, 3 = pid", 0,
+     LAW_COUNT - 1},
+    {"sample_period", 2, MODEL_TYPE_REAL, VAR_PARAMETER, VAR_FIXED, VAR_INITIAL_EXACT,
+     offsetof(Controller, sample_period), "s", "sample period h of the law", 1, 0},
+    MASK_(1), MASK_(2), MASK_(3), MASK_(4), MASK_(5), MASK_(6),
+    IN6("eta", 100, eta, "m", "rad", "pose [x, y, z, phi, theta, psi], measured or estimated"),
+    IN6("eta_dot", 110, eta_dot, "m/s", "rad/s", "pose rate, measured or estimated"),
+    IN6("eta_d", 120, eta_d, "m", "rad", "desired pose"),
+    IN6("eta_d_dot", 130, eta_d_dot, "m/s", "rad/s", "desired pose rate"),
+    IN6("eta_d_ddot", 140, eta_d_ddot, "m/s2", "rad/s2", "desired pose acceleration"),
+    OUT6("tau_cmd", 200, tau_cmd, "N", "N.m", "commanded body wrench [X, Y, Z, K, M, N]"),
+    OUT6("sigma", 210, sigma, "m/s", "rad/s", "sliding variable of eq. (9) at the last sample"),
+    OUT6("integral", 220, integral, "m/s2", "rad/s2",
+         "integral state: Lambda of eqs. (12)/(39), or the integral of e for the PID (m.s, rad.s)"),
+    OUT6("k1_adaptive", 230, k1, NULL, NULL, "adaptive gain k1 of eq. (40) (adaptive STA only)"),
+    GAIN6("gamma", LAW_GAIN_GAMMA, "1/s", "1/s", "Gamma of eq. (9) (sat-sta, sta, asta)"),
+    GAIN6("k1", LAW_GAIN_K1, NULL, NULL, "K1 of eqs. (11), (38) (sat-sta, sta)"),
+    GAIN6("k2", LAW_GAIN_K2, "m/s3", "rad/s3", "K2 of eqs. (12), (39) (sat-sta, sta)"),
+    GAIN6("k3", LAW_GAIN_K3, "1/s", "1/s", "leakage K3 of eq. (12) (sat-sta)"),
+    GAIN6("delta", LAW_GAIN_DELTA, NULL, NULL, "saturation level of eq. (13) (sat-sta)"),
+    GAIN6("omega", LAW_GAIN_OMEGA, NULL, NULL, "adaptation constant omega of eq. (40) (asta)"),
+    GAIN6("zeta", LAW_GAIN_ZETA, NULL, NULL, "adaptation constant zeta of eq. (40) (asta)"),
+    GAIN6("epsilon", LAW_GAIN_EPSILON, NULL, NULL, "epsilon of eq. (41) (asta)"),
+    GAIN6("beta", LAW_GAIN_BETA, NULL, NULL, "beta of eq. (41) (asta)"),
+    GAIN6("mu", LAW_GAIN_MU, "m/s", "rad/s", "boundary layer of |sigma| (asta)"),
+    GAIN6("k1_min", LAW_GAIN_K1_MIN, NULL, NULL, "lower bound of the adaptive k1 (asta)"),
+    GAIN6("eta_bar", LAW_GAIN_ETA_BAR, NULL, NULL, "rate of k1 below k1_min (asta)"),
+    GAIN6("k1_init", LAW_GAIN_K1_INIT, NULL, NULL, "initial adaptive k1 (asta)"),
+    GAIN6("kp", LAW_GAIN_KP, "N/m", "N.m/rad", "proportional gain of eq. (42) (pid)"),
+    GAIN6("ki", LAW_GAIN_KI, "N/(m.s)", "N.m/(rad.s)", "integral gain of eq. (42) (pid)"),
+    GAIN6("kd", LAW_GAIN_KD, "N.s/m", "N.m.s/rad", "derivative gain of eq. (42) (pid)"),
+    VEHICLE_PARAM_VARS(Controller, vehicle),
+};
+
+#define N_VARIABLES (sizeof variables / sizeof variables[0])
+
+static const char *const source_files[] = {"fmi2/fmi2_glue.c", "fmi2/variables.c",
+                                           "vehicle/vehicle.c", "controller/laws.c",
+                                           "controller/controller_fmu.c", NULL};
+
+static const ModelInfo info = {
+    "AUVController",
+    "Sat-STA, STA, adaptive STA or PID tracking law for a 6-DOF underwater vehicle "
+    "(Guerrero et al.), sampled at sample_period with zero-order hold",
+    0.05, 60.0, 1, source_files,
+};
+
+const VarInfo *model_variables(size_t *count) {
+    *count = N_VARIABLES;
+    return variables;
+}
+
+const ModelInfo *model_info(void) { return &info; }
+size_t model_data_size(void) { return sizeof(Controller); }
+const char *model_identifier(void) { return "AUVController"; }
+const char *model_guid(void) { return "{5a7c1e0b-3f2d-4c8e-9b6a-2d4f8e1c0a01}"; }
+
+void model_set_defaults(ModelData *m) {
+    static const VehicleParams vehicle = DEFAULT_VEHICLE_PARAMS;
+    static const LawGains gains = DEFAULT_GAINS;
+    static const int mask[6] = DEFAULT_MASK;
+    memset(m, 0, sizeof *m);
+    m->law = LAW_SAT_STA;
+    m->sample_period = DEFAULT_SAMPLE_PERIOD;
+    memcpy(m->mask, mask, sizeof mask);
+    m->gains = gains;
+    m->vehicle = vehicle;
+}
+
+const char *model_variable_name(int type, unsigned vr) {
+    const VarInfo *v = vars_find(variables, N_VARIABLES, type, vr);
+    return v == NULL ? NULL : v->name;
+}
+
+int model_get_real(const ModelData *m, unsigned vr, double *value, char *msg, size_t n) {
+    return vars_get_real(variables, N_VARIABLES, m, vr, value, msg, n);
+}
+
+int model_set_real(ModelData *m, unsigned vr, double value, int phase, char *msg, size_t n) {
+    return vars_set_real(variables, N_VARIABLES, m, vr, value, phase, msg, n);
+}
+
+int model_get_integer(const ModelData *m, unsigned vr, int *value, char *msg, size_t n) {
+    return vars_get_int(variables, N_VARIABLES, MODEL_TYPE_INTEGER, m, vr, value, msg, n);
+}
+
+int model_set_integer(ModelData *m, unsigned vr, int value, int phase, char *msg, size_t n) {
+    return vars_set_int(variables, N_VARIABLES, MODEL_TYPE_INTEGER, m, vr, value, phase, msg, n);
+}
+
+int model_get_boolean(const ModelData *m, unsigned vr, int *value, char *msg, size_t n) {
+    return vars_get_int(variables, N_VARIABLES, MODEL_TYPE_BOOLEAN, m, vr, value, msg, n);
+}
+
+int model_set_boolean(ModelData *m, unsigned vr, int value, int phase, char *msg, size_t n) {
+    return vars_set_int(variables, N_VARIABLES, MODEL_TYPE_BOOLEAN, m, vr, value, phase, msg, n);
+}
+
+int model_enter_initialization(ModelData *m, char *msg, size_t n) {
+    (void)m;
+    (void)msg;
+    (void)n;
+    return 0;
+}
+
+static void copy_diagnostics(Controller *c) {
+    memcpy(c->sigma, c->ctrl.sigma, sizeof c->sigma);
+    memcpy(c->integral, c->ctrl.integral, sizeof c->integral);
+    memcpy(c->k1, c->ctrl.k1, sizeof c->k1);
+}
+
+int model_exit_initialization(ModelData *m, char *msg, size_t n) {
+    VehicleModel estimate;
+    if (vehicle_init(&estimate, &m->vehicle, msg, n) != VEH_OK) return 1;
+    if (laws_init(&m->ctrl, m->law, &m->gains, m->mask, m->sample_period, &estimate, msg, n) !=
+        LAW_OK)
+        return 1;
+    memset(m->tau_cmd, 0, sizeof m->tau_cmd);
+    copy_diagnostics(m);
+    m->samples = 0;
+    return 0;
+}
+
+int model_do_step(ModelData *m, double t, double h, char *msg, size_t n) {
+    if (m->samples == 0) m->t0 = t;
+    /* A sample instant closer than this to t + h belongs to the next step, so
+     * that rounding in the master's time does not move a sample. */
+    const double slack = 1e-9 * m->sample_period;
+    for (;;) {
+        double t_k = m->t0 + (double)m->samples * m->sample_period;
+        if (t_k >= t + h - slack) break;
+        double tau[6];
+        if (laws_sample(&m->ctrl, m->eta, m->eta_dot, m->eta_d, m->eta_d_dot, m->eta_d_ddot, tau,
+                        msg, n) != LAW_OK)
+            return 1;
+        memcpy(m->tau_cmd, tau, sizeof tau);
+        m->samples++;
+    }
+    copy_diagnostics(m);
+    return 0;
+}

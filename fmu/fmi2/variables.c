@@ -1,0 +1,299 @@
+/*
+ * variables.c - table-driven variable access and the model-description writer
+ * (see variables.h). Generic: no model knowledge.
+ */
+#include "variables.h"
+
+#include <math.h>
+#include <string.h>
+
+const VarInfo *vars_find(const VarInfo *t, size_t n, int type, unsigned vr) {
+    for (size_t i = 0; i < n; i++) {
+        if (t[i].type == type && t[i].vr == vr) return &t[i];
+    }
+    return NULL;
+}
+
+static double *real_at(void *m, const VarInfo *v) { return (double *)((char *)m + v->offset); }
+static const double *creal_at(const void *m, const VarInfo *v) {
+    return (const double *)((const char *)m + v->offset);
+}
+static int *int_at(void *m, const VarInfo *v) { return (int *)((char *)m + v->offset); }
+static const int *cint_at(const void *m, const VarInfo *v) {
+    return (const int *)((const char *)m + v->offset);
+}
+
+static int has_start(const VarInfo *v) {
+    return v->causality == VAR_INPUT || v->initial == VAR_INITIAL_EXACT ||
+           v->initial == VAR_INITIAL_APPROX ||
+           (v->causality == VAR_PARAMETER && v->initial == VAR_INITIAL_NONE);
+}
+
+/* The FMI 2.0 co-simulation rules of who may be set in which phase. */
+static int settable(const VarInfo *v, int phase) {
+    if (v->variability == VAR_CONSTANT) return 0;
+    if (v->causality == VAR_INPUT) return 1;
+    switch (phase) {
+    case MODEL_PHASE_INSTANTIATED:
+        return v->initial == VAR_INITIAL_EXACT || v->initial == VAR_INITIAL_APPROX ||
+               (v->causality == VAR_PARAMETER && v->initial == VAR_INITIAL_NONE);
+    case MODEL_PHASE_INITIALIZATION:
+        return v->initial == VAR_INITIAL_EXACT ||
+               (v->causality == VAR_PARAMETER && v->initial == VAR_INITIAL_NONE);
+    case MODEL_PHASE_STEP:
+        return v->causality == VAR_PARAMETER && v->variability == VAR_TUNABLE;
+    default:
+        return 0;
+    }
+}
+
+static const char *phase_name(int phase) {
+    switch (phase) {
+    case MODEL_PHASE_INSTANTIATED: return "before initialization";
+    case MODEL_PHASE_INITIALIZATION: return "in initialization mode";
+    default: return "during the simulation";
+    }
+}
+
+static const VarInfo *lookup(const VarInfo *t, size_t n, int type, unsigned vr, char *msg,
+                             size_t len) {
+    const VarInfo *v = vars_find(t, n, type, vr);
+    if (v == NULL) {
+        static const char *const names[] = {"Real", "Integer", "Boolean"};
+        snprintf(msg, len, "no %s variable has value reference %u",
+                 (type >= 0 && type <= 2) ? names[type] : "such", vr);
+    }
+    return v;
+}
+
+int vars_get_real(const VarInfo *t, size_t n, const void *m, unsigned vr, double *v, char *msg,
+                  size_t len) {
+    const VarInfo *var = lookup(t, n, MODEL_TYPE_REAL, vr, msg, len);
+    if (var == NULL) return 1;
+    *v = *creal_at(m, var);
+    return 0;
+}
+
+int vars_set_real(const VarInfo *t, size_t n, void *m, unsigned vr, double v, int phase,
+                  char *msg, size_t len) {
+    const VarInfo *var = lookup(t, n, MODEL_TYPE_REAL, vr, msg, len);
+    if (var == NULL) return 1;
+    if (!settable(var, phase)) {
+        snprintf(msg, len, "%s may not be set %s", var->name, phase_name(phase));
+        return 1;
+    }
+    if (!isfinite(v)) {
+        snprintf(msg, len, "%s: the value must be finite", var->name);
+        return 1;
+    }
+    if (var->min <= var->max && (v < var->min || v > var->max)) {
+        snprintf(msg, len, "%s = %.17g is outside [%.17g, %.17g]", var->name, v, var->min,
+                 var->max);
+        return 1;
+    }
+    *real_at(m, var) = v;
+    return 0;
+}
+
+int vars_get_int(const VarInfo *t, size_t n, int type, const void *m, unsigned vr, int *v,
+                 char *msg, size_t len) {
+    const VarInfo *var = lookup(t, n, type, vr, msg, len);
+    if (var == NULL) return 1;
+    *v = *cint_at(m, var);
+    return 0;
+}
+
+int vars_set_int(const VarInfo *t, size_t n, int type, void *m, unsigned vr, int v, int phase,
+                 char *msg, size_t len) {
+    const VarInfo *var = lookup(t, n, type, vr, msg, len);
+    if (var == NULL) return 1;
+    if (!settable(var, phase)) {
+        snprintf(msg, len, "%s may not be set %s", var->name, phase_name(phase));
+        return 1;
+    }
+    if (type == MODEL_TYPE_INTEGER && var->min <= var->max &&
+        (v < (int)var->min || v > (int)var->max)) {
+        snprintf(msg, len, "%s = %d is outside [%d, %d]", var->name, v, (int)var->min,
+                 (int)var->max);
+        return 1;
+    }
+    *int_at(m, var) = (type == MODEL_TYPE_BOOLEAN) ? (v != 0) : v;
+    return 0;
+}
+
+/* ---- model description ------------------------------------------------- */
+
+/* SI base-unit exponents (kg, m, s, rad) of the units the models use. */
+typedef struct {
+    const char *name;
+    int kg, m, s, rad;
+} UnitDef;
+
+static const UnitDef known_units[] = {
+    {"m", 0, 1, 0, 0},        {"rad", 0, 0, 0, 1},       {"s", 0, 0, 1, 0},
+    {"kg", 1, 0, 0, 0},       {"N", 1, 1, -2, 0},        {"N.m", 1, 2, -2, 0},
+    {"m/s", 0, 1, -1, 0},     {"rad/s", 0, 0, -1, 1},    {"m/s2", 0, 1, -2, 0},
+    {"rad/s2", 0, 0, -2, 1},  {"kg.m2", 1, 2, 0, 0},     {"m3", 0, 3, 0, 0},
+    {"kg/m3", 1, -3, 0, 0},   {"1/s", 0, 0, -1, 0},      {"N.s/m", 1, 0, -1, 0},
+    {"N.m.s/rad", 1, 2, -1, -1}, {"N.s2/m2", 1, -1, 0, 0}, {"N.m.s2/rad2", 1, 2, 0, -2},
+    {"N/m", 1, 0, -2, 0},     {"N.m/rad", 1, 2, -2, -1}, {"N/(m.s)", 1, 0, -3, 0},
+    {"N.m/(rad.s)", 1, 2, -3, -1}, {"m/s3", 0, 1, -3, 0}, {"rad/s3", 0, 0, -3, 1},
+    {"T", 1, 0, -2, 0},
+};
+
+static void xml_text(FILE *out, const char *s) {
+    for (; s != NULL && *s; s++) {
+        switch (*s) {
+        case '&': fputs("&amp;", out); break;
+        case '<': fputs("&lt;", out); break;
+        case '>': fputs("&gt;", out); break;
+        case '"': fputs("&quot;", out); break;
+        default: fputc(*s, out);
+        }
+    }
+}
+
+static void write_units(FILE *out, const VarInfo *t, size_t n) {
+    int any = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (t[i].unit == NULL) continue;
+        int seen = 0;
+        for (size_t j = 0; j < i; j++) {
+            if (t[j].unit != NULL && strcmp(t[j].unit, t[i].unit) == 0) seen = 1;
+        }
+        if (seen) continue;
+        if (!any) fputs("  <UnitDefinitions>\n", out);
+        any = 1;
+        fputs("    <Unit name=\"", out);
+        xml_text(out, t[i].unit);
+        fputs("\">", out);
+        for (size_t k = 0; k < sizeof known_units / sizeof known_units[0]; k++) {
+            const UnitDef *u = &known_units[k];
+            if (strcmp(u->name, t[i].unit) != 0) continue;
+            fputs("<BaseUnit", out);
+            if (u->kg) fprintf(out, " kg=\"%d\"", u->kg);
+            if (u->m) fprintf(out, " m=\"%d\"", u->m);
+            if (u->s) fprintf(out, " s=\"%d\"", u->s);
+            if (u->rad) fprintf(out, " rad=\"%d\"", u->rad);
+            fputs("/>", out);
+        }
+        fputs("</Unit>\n", out);
+    }
+    if (any) fputs("  </UnitDefinitions>\n", out);
+}
+
+static const char *causality_name(int c) {
+    static const char *const names[] = {"parameter", "calculatedParameter", "input", "output",
+                                        "local"};
+    return names[c];
+}
+
+static const char *variability_name(int v) {
+    static const char *const names[] = {"constant", "fixed", "tunable", "discrete",
+                                        "continuous"};
+    return names[v];
+}
+
+static const char *initial_name(int i) {
+    static const char *const names[] = {NULL, "exact", "approx", "calculated"};
+    return names[i];
+}
+
+static int is_initial_unknown(const VarInfo *v) {
+    return (v->causality == VAR_OUTPUT &&
+            (v->initial == VAR_INITIAL_CALCULATED || v->initial == VAR_INITIAL_APPROX)) ||
+           v->causality == VAR_CALCULATED_PARAMETER;
+}
+
+/* <Outputs> (outputs = 1) or <InitialUnknowns>; omitted when empty, as the
+ * schema wants at least one Unknown in each. Outputs are computed inside
+ * fmi2DoStep, so they have no direct feedthrough: dependencies="". */
+static void write_unknowns(FILE *out, const VarInfo *t, size_t n, int outputs) {
+    size_t count = 0;
+    for (size_t i = 0; i < n; i++) {
+        int hit = outputs ? t[i].causality == VAR_OUTPUT : is_initial_unknown(&t[i]);
+        if (!hit) continue;
+        if (count++ == 0) fputs(outputs ? "    <Outputs>\n" : "    <InitialUnknowns>\n", out);
+        fprintf(out, outputs ? "      <Unknown index=\"%zu\" dependencies=\"\"/>\n"
+                             : "      <Unknown index=\"%zu\"/>\n", i + 1);
+    }
+    if (count > 0) fputs(outputs ? "    </Outputs>\n" : "    </InitialUnknowns>\n", out);
+}
+
+int vars_write_model_description(FILE *out, const VarInfo *t, size_t n, const ModelInfo *info,
+                                 const char *identifier, const char *guid,
+                                 const void *defaults) {
+    fputs("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n", out);
+    fputs("<fmiModelDescription fmiVersion=\"2.0\" modelName=\"", out);
+    xml_text(out, info->model_name);
+    fprintf(out, "\" guid=\"%s\" description=\"", guid);
+    xml_text(out, info->description);
+    fputs("\" generationTool=\"satsta\" variableNamingConvention=\"structured\" "
+          "numberOfEventIndicators=\"0\">\n", out);
+    fprintf(out,
+            "  <CoSimulation modelIdentifier=\"%s\" canHandleVariableCommunicationStepSize=\"true\""
+            " canInterpolateInputs=\"false\" canGetAndSetFMUstate=\"%s\""
+            " canSerializeFMUstate=\"%s\" providesDirectionalDerivative=\"false\">\n"
+            "    <SourceFiles>\n",
+            identifier, info->can_get_and_set_state ? "true" : "false",
+            info->can_get_and_set_state ? "true" : "false");
+    for (const char *const *f = info->source_files; f != NULL && *f != NULL; f++) {
+        fputs("      <File name=\"", out);
+        xml_text(out, *f);
+        fputs("\"/>\n", out);
+    }
+    fputs("    </SourceFiles>\n  </CoSimulation>\n", out);
+    write_units(out, t, n);
+    fputs("  <LogCategories>\n"
+          "    <Category name=\"logStatusError\" description=\"errors\"/>\n"
+          "    <Category name=\"logStatusWarning\" description=\"warnings\"/>\n"
+          "    <Category name=\"logAll\" description=\"every call\"/>\n"
+          "  </LogCategories>\n", out);
+    if (info->default_stop > 0 || info->default_step > 0) {
+        fputs("  <DefaultExperiment startTime=\"0\"", out);
+        if (info->default_stop > 0) fprintf(out, " stopTime=\"%.17g\"", info->default_stop);
+        if (info->default_step > 0) fprintf(out, " stepSize=\"%.17g\"", info->default_step);
+        fputs("/>\n", out);
+    }
+    fputs("  <ModelVariables>\n", out);
+    for (size_t i = 0; i < n; i++) {
+        const VarInfo *v = &t[i];
+        fprintf(out, "    <!-- index %zu -->\n    <ScalarVariable name=\"", i + 1);
+        xml_text(out, v->name);
+        fprintf(out, "\" valueReference=\"%u\" description=\"", v->vr);
+        xml_text(out, v->description);
+        fprintf(out, "\" causality=\"%s\" variability=\"%s\"", causality_name(v->causality),
+                variability_name(v->variability));
+        if (v->initial != VAR_INITIAL_NONE) fprintf(out, " initial=\"%s\"", initial_name(v->initial));
+        fputs(">\n      ", out);
+        int start = has_start(v);
+        int bounds = v->min <= v->max;
+        switch (v->type) {
+        case MODEL_TYPE_REAL:
+            fputs("<Real", out);
+            if (v->unit != NULL) {
+                fputs(" unit=\"", out);
+                xml_text(out, v->unit);
+                fputs("\"", out);
+            }
+            if (bounds) fprintf(out, " min=\"%.17g\" max=\"%.17g\"", v->min, v->max);
+            if (start) fprintf(out, " start=\"%.17g\"", *creal_at(defaults, v));
+            break;
+        case MODEL_TYPE_INTEGER:
+            fputs("<Integer", out);
+            if (bounds) fprintf(out, " min=\"%d\" max=\"%d\"", (int)v->min, (int)v->max);
+            if (start) fprintf(out, " start=\"%d\"", *cint_at(defaults, v));
+            break;
+        default:
+            fputs("<Boolean", out);
+            if (start) fprintf(out, " start=\"%s\"", *cint_at(defaults, v) ? "true" : "false");
+            break;
+        }
+        fputs("/>\n    </ScalarVariable>\n", out);
+    }
+    fputs("  </ModelVariables>\n  <ModelStructure>\n", out);
+    write_unknowns(out, t, n, 1);
+    write_unknowns(out, t, n, 0);
+    fputs("  </ModelStructure>\n</fmiModelDescription>\n", out);
+    return ferror(out) ? 1 : 0;
+}

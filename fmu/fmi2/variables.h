@@ -1,0 +1,94 @@
+/*
+ * variables.h - a model's variables as one const table, the single source of
+ * truth for both the adapter's get/set functions and modelDescription.xml.
+ *
+ * An adapter describes every variable once (name, value reference, type,
+ * causality, variability, initial, unit, description, and where the value
+ * lives in its ModelData), then implements model_get_* / model_set_* /
+ * model_variable_name by calling the vars_* functions below, and the build
+ * runs fmu/fmi2/mdgen.c, linked with the adapter, to write the model
+ * description from the same table. Start values are not in the table: they
+ * are what model_set_defaults writes, read back from a default instance. So
+ * the XML cannot drift from the binary.
+ *
+ * Generic: nothing here knows any model. ModelData stays opaque; a variable is
+ * located by its byte offset (offsetof) into it.
+ */
+#ifndef FMI2_VARIABLES_H
+#define FMI2_VARIABLES_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "model_interface.h"
+
+enum { VAR_PARAMETER, VAR_CALCULATED_PARAMETER, VAR_INPUT, VAR_OUTPUT, VAR_LOCAL };
+enum { VAR_CONSTANT, VAR_FIXED, VAR_TUNABLE, VAR_DISCRETE, VAR_CONTINUOUS };
+enum { VAR_INITIAL_NONE, VAR_INITIAL_EXACT, VAR_INITIAL_APPROX, VAR_INITIAL_CALCULATED };
+
+typedef struct {
+    const char *name;        /* model-description name, e.g. "eta[3]" */
+    unsigned vr;             /* value reference, unique per type */
+    int type;                /* MODEL_TYPE_REAL / _INTEGER / _BOOLEAN */
+    int causality;           /* VAR_PARAMETER ... */
+    int variability;         /* VAR_CONSTANT ... */
+    int initial;             /* VAR_INITIAL_* (NONE: the attribute is omitted) */
+    size_t offset;           /* byte offset of the value in ModelData: double for
+                                Real, int for Integer and Boolean */
+    const char *unit;        /* Real only; NULL for none */
+    const char *description;
+    double min, max;         /* Real/Integer bounds; min > max means none */
+} VarInfo;
+
+/* Everything of the model description that is not a variable. */
+typedef struct {
+    const char *model_name;
+    const char *description;
+    double default_step;     /* DefaultExperiment stepSize; <= 0 to omit */
+    double default_stop;     /* DefaultExperiment stopTime; <= 0 to omit */
+    int can_get_and_set_state;
+    const char *const *source_files; /* NULL-terminated: the C files of sources/ to compile */
+} ModelInfo;
+
+/* Provided by the adapter (hidden visibility, like the model_* functions). */
+MODEL_API const VarInfo *model_variables(size_t *count);
+MODEL_API const ModelInfo *model_info(void);
+
+/* Table lookup; NULL if (type, vr) is not in the table. */
+MODEL_API const VarInfo *vars_find(const VarInfo *t, size_t n, int type, unsigned vr);
+
+/* Generic access by the table, with the FMI 2.0 rules on who may be set when
+ * (see model_interface.h); 0 on success, nonzero with msg filled otherwise.
+ * Bounds given in the table (min/max) are enforced on set. */
+MODEL_API int vars_get_real(const VarInfo *t, size_t n, const void *m, unsigned vr, double *v,
+                            char *msg, size_t len);
+MODEL_API int vars_set_real(const VarInfo *t, size_t n, void *m, unsigned vr, double v, int phase,
+                            char *msg, size_t len);
+MODEL_API int vars_get_int(const VarInfo *t, size_t n, int type, const void *m, unsigned vr,
+                           int *v, char *msg, size_t len);
+MODEL_API int vars_set_int(const VarInfo *t, size_t n, int type, void *m, unsigned vr, int v,
+                           int phase, char *msg, size_t len);
+
+/* Write modelDescription.xml for the table; start values are read from
+ * `defaults`, an instance after model_set_defaults. ModelStructure: every
+ * output, with no direct feedthrough (the outputs of a CS step are computed in
+ * doStep), and the initial unknowns (calculated outputs and parameters). */
+MODEL_API int vars_write_model_description(FILE *out, const VarInfo *t, size_t n,
+                                           const ModelInfo *info, const char *identifier,
+                                           const char *guid, const void *defaults);
+
+/* Helper for adapter tables: six consecutive entries "NAME[1]".."NAME[6]" of
+ * the double array FIELD of TYPE_, the first three with unit UL, the last three
+ * with UA (linear and angular DOFs). */
+#define VAR_ENTRY_(NAME, I, VR, TYPE_, FIELD, CAUS, VARI, INIT, U, DESC)                          \
+    {NAME "[" #I "]", (VR) + (I) - 1, MODEL_TYPE_REAL, CAUS, VARI, INIT,                         \
+     offsetof(TYPE_, FIELD[(I) - 1]), U, DESC, 1, 0}
+#define VAR_REAL6(NAME, VR, TYPE_, FIELD, CAUS, VARI, INIT, UL, UA, DESC)                         \
+    VAR_ENTRY_(NAME, 1, VR, TYPE_, FIELD, CAUS, VARI, INIT, UL, DESC),                            \
+    VAR_ENTRY_(NAME, 2, VR, TYPE_, FIELD, CAUS, VARI, INIT, UL, DESC),                            \
+    VAR_ENTRY_(NAME, 3, VR, TYPE_, FIELD, CAUS, VARI, INIT, UL, DESC),                            \
+    VAR_ENTRY_(NAME, 4, VR, TYPE_, FIELD, CAUS, VARI, INIT, UA, DESC),                            \
+    VAR_ENTRY_(NAME, 5, VR, TYPE_, FIELD, CAUS, VARI, INIT, UA, DESC),                            \
+    VAR_ENTRY_(NAME, 6, VR, TYPE_, FIELD, CAUS, VARI, INIT, UA, DESC)
+
+#endif /* FMI2_VARIABLES_H */
