@@ -78,10 +78,39 @@ def restoring(v: Vehicle, eta: np.ndarray) -> np.ndarray:
 
 
 def body_acceleration(
-    v: Vehicle, eta: np.ndarray, nu: np.ndarray, tau: np.ndarray, w: np.ndarray | None = None
+    v: Vehicle,
+    eta: np.ndarray,
+    nu: np.ndarray,
+    tau: np.ndarray,
+    w: np.ndarray | None = None,
+    current: np.ndarray | None = None,
 ) -> np.ndarray:
-    """ν̇ from eq. (1): M⁻¹ [τ + w − C(ν)ν − D(ν)ν − g(η)]."""
-    rhs = tau - coriolis(v, nu) @ nu - (v.linear_damping + v.quadratic_damping * np.abs(nu)) * nu
+    """ν̇ from eq. (1): M⁻¹ [τ + w − C(ν)ν − D(ν)ν − g(η)].
+
+    With a water current ``current`` (earth frame, constant and irrotational;
+    Fossen 2011, §10.3) the hydrodynamic terms act on the relative velocity
+    ν_r = ν − ν_c, ν_c = [Rᵀ v_c; 0]:
+    M_RB ν̇ + C_RB(ν)ν + M_A ν̇_r + C_A(ν_r)ν_r + D(ν_r)ν_r + g = τ + w, where
+    ν̇_c = [(Rᵀ v_c) × ω; 0] because v_c is fixed in the earth frame.
+    """
+    if current is None or not np.any(current):
+        rhs = (
+            tau - coriolis(v, nu) @ nu - (v.linear_damping + v.quadratic_damping * np.abs(nu)) * nu
+        )
+    else:
+        v_c = rotation(eta[3], eta[4], eta[5]).T @ current
+        nu_r = nu.copy()
+        nu_r[:3] -= v_c
+        nu_c_dot = np.zeros(6)
+        nu_c_dot[:3] = skew(v_c) @ nu[3:]
+        m_a = np.diag(v.added_mass)
+        rhs = (
+            tau
+            - coriolis_of(v.M_RB, nu) @ nu
+            - coriolis_of(m_a, nu_r) @ nu_r
+            - (v.linear_damping + v.quadratic_damping * np.abs(nu_r)) * nu_r
+            + m_a @ nu_c_dot
+        )
     rhs -= restoring(v, eta)
     if w is not None:
         rhs += w

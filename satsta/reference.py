@@ -1,11 +1,12 @@
 """The reference closed loop: a small pure-Python simulation, the oracle for the FMUs.
 
-The plant is eqs. (1)-(2) with thruster allocation, force limits and first-order
-thruster lag, integrated with fixed-step RK4. The controller is sampled every
-``controller.period`` seconds and its output held in between (zero-order hold).
+The plant is :mod:`satsta.plant` (eqs. (1)-(2) with thruster allocation, force
+limits, first-order thruster lag, current and payload), integrated with fixed-step
+RK4. The controller is sampled every ``controller.period`` seconds and its output
+held in between (zero-order hold).
 It favours clarity over speed; the co-simulation of the FMUs is the fast path.
 
-Plant state: x = [η (6), ν (6), f (n thruster forces)], with f(0) = 0 unless given.
+Plant state: x = [η (6), ν (6), f (n thruster forces)], with f(0) = 0.
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from satsta.dynamics import body_acceleration
 from satsta.kinematics import jacobian, jacobian_inv
 from satsta.laws import LAW_NAMES, Controller
+from satsta.plant import CALM, Environment, rk4_step
 from satsta.thrusters import allocate, time_constants
 from satsta.trajectory import Trajectory
 from satsta.vehicle import Vehicle
@@ -46,34 +47,6 @@ class ReferenceResult:
     w: np.ndarray
 
 
-def plant_derivative(
-    v: Vehicle,
-    x: np.ndarray,
-    f_cmd: np.ndarray,
-    w: np.ndarray,
-    lagged: np.ndarray,
-    tc: np.ndarray,
-) -> np.ndarray:
-    """ẋ of the plant: eq. (2), eq. (1) with τ = B f, and ḟ = (f_cmd − f)/T."""
-    eta, nu, f = x[:6], x[6:12], x[12:]
-    out = np.empty_like(x)
-    out[:6] = jacobian(eta) @ nu
-    out[6:12] = body_acceleration(v, eta, nu, v.B @ f, w)
-    out[12:] = np.where(lagged, (f_cmd - f) / np.where(lagged, tc, 1.0), 0.0)
-    return out
-
-
-def rk4_step(v: Vehicle, x: np.ndarray, f_cmd: np.ndarray, w: np.ndarray, dt: float) -> np.ndarray:
-    """One classical RK4 step of the plant with f_cmd and w held over the step."""
-    tc = time_constants(v)
-    lagged = tc > 0.0
-    k1 = plant_derivative(v, x, f_cmd, w, lagged, tc)
-    k2 = plant_derivative(v, x + 0.5 * dt * k1, f_cmd, w, lagged, tc)
-    k3 = plant_derivative(v, x + 0.5 * dt * k2, f_cmd, w, lagged, tc)
-    k4 = plant_derivative(v, x + dt * k3, f_cmd, w, lagged, tc)
-    return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-
 def _ratio(name: str, big: float, small: float) -> int:
     n = round(big / small)
     if n < 1 or abs(n * small - big) > 1e-9 * big:
@@ -91,6 +64,7 @@ def simulate_reference(
     disturbance: DisturbanceFn | None = None,
     eta0: np.ndarray | None = None,
     nu0: np.ndarray | None = None,
+    env: Environment = CALM,
 ) -> ReferenceResult:
     """Run ``controller`` against the true vehicle ``plant`` along ``trajectory``.
 
@@ -112,6 +86,8 @@ def simulate_reference(
         ``w(t, eta, nu)`` → external body wrench (6,), held over each RK4 step.
     eta0, nu0 : ndarray, optional
         Initial pose (default: ηd(0)) and body velocity (default: 0).
+    env : Environment
+        Water current and payload (default: none).
 
     Returns
     -------
@@ -167,7 +143,7 @@ def simulate_reference(
             row += 1
         if k == n_steps:
             break
-        x = rk4_step(plant, x, f_cmd, w, step)
+        x = rk4_step(plant, x, f_cmd, w, step, env)
         if not np.all(np.isfinite(x)):
             raise FloatingPointError(f"reference run diverged at t = {t + step:.3f} s")
     return ReferenceResult(t=t_rec[:row], f=rec_f[:row], **{k: a[:row] for k, a in rec.items()})

@@ -100,9 +100,10 @@ class Vehicle:
 
     def __post_init__(self) -> None:
         _validate(self)
-        from satsta.dynamics import mass_matrix  # local: dynamics needs this module's types
+        from satsta.dynamics import mass_matrix, rigid_body_mass  # local: avoids an import cycle
 
         # M and M⁻¹ are constant; cached because every model evaluation needs them.
+        object.__setattr__(self, "_M_RB", rigid_body_mass(self))
         m = mass_matrix(self)
         object.__setattr__(self, "_M", m)
         object.__setattr__(self, "_M_inv", np.linalg.inv(m))
@@ -116,6 +117,11 @@ class Vehicle:
     def M(self) -> np.ndarray:
         """M = M_RB + M_A of eq. (1)."""
         return self._M
+
+    @property
+    def M_RB(self) -> np.ndarray:
+        """The rigid-body part M_RB of M."""
+        return self._M_RB
 
     @property
     def M_inv(self) -> np.ndarray:

@@ -247,7 +247,8 @@ int vars_write_model_description(FILE *out, const VarInfo *t, size_t n, const Mo
     fputs("  <LogCategories>\n"
           "    <Category name=\"logStatusError\" description=\"errors\"/>\n"
           "    <Category name=\"logStatusWarning\" description=\"warnings\"/>\n"
-          "    <Category name=\"logAll\" description=\"every call\"/>\n"
+          "    <Category name=\"logCalls\" description=\"a trace of the FMI calls\"/>\n"
+          "    <Category name=\"logAll\" description=\"everything\"/>\n"
           "  </LogCategories>\n", out);
     if (info->default_stop > 0 || info->default_step > 0) {
         fputs("  <DefaultExperiment startTime=\"0\"", out);

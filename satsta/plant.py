@@ -1,0 +1,188 @@
+"""The vehicle plant: eqs. (1)-(2) with thrusters, a water current, a payload on a rope,
+and the ideal sensor signals. Integrated with classical RK4.
+
+State x = [η (6), ν (6), f (n thruster forces)]. The AUVPlant FMU integrates the
+same equations in C (fmu/plant); tests hold the two equal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from satsta.dynamics import body_acceleration
+from satsta.kinematics import jacobian, rotation
+from satsta.thrusters import time_constants
+from satsta.vehicle import Vehicle
+
+
+@dataclass(frozen=True, eq=False)
+class Payload:
+    """A mass hung from the vehicle on a rope, which rests on the floor when the vehicle is deep.
+
+    Parameters
+    ----------
+    mass : float
+        Payload mass, kg (the paper's scenario 3: 0.335 kg).
+    volume : float
+        Payload volume, m³ (its buoyancy offsets part of the weight).
+    rope_length : float
+        Rope length, m (scenario 3: 0.6 m).
+    floor_depth : float
+        Depth of the floor the payload lands on, m.
+    attach : array_like, shape (3,)
+        Rope attachment point in the body frame, m.
+    transition : float
+        Depth band, m, over which the rope goes from slack to taut; the load is
+        blended with a smoothstep across it, so the force is continuous.
+    water_density, gravity : float
+        ρ (kg/m³) and g (m/s²) for the in-water weight (m − ρV) g.
+    """
+
+    mass: float
+    volume: float = 0.0
+    rope_length: float = 0.6
+    floor_depth: float = 1.05
+    attach: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    transition: float = 0.01
+    water_density: float = 1000.0
+    gravity: float = 9.81
+
+    def __post_init__(self) -> None:
+        for key in ("mass", "volume", "rope_length", "floor_depth", "transition",
+                    "water_density", "gravity"):
+            value = float(getattr(self, key))
+            if not np.isfinite(value) or value < 0.0:
+                raise ValueError(f"payload.{key}: must be finite and non-negative, got {value}")
+        if self.transition <= 0.0:
+            raise ValueError(f"payload.transition: must be positive, got {self.transition}")
+        attach = np.asarray(self.attach, dtype=float)
+        if attach.shape != (3,) or not np.all(np.isfinite(attach)):
+            raise ValueError("payload.attach: expected 3 finite values")
+        object.__setattr__(self, "attach", attach)
+
+    @property
+    def wet_weight(self) -> float:
+        """In-water weight (m − ρV) g, N."""
+        return (self.mass - self.water_density * self.volume) * self.gravity
+
+
+def payload_load(p: Payload, eta: np.ndarray) -> float:
+    """Fraction 0..1 of the payload's weight that the rope carries at pose η.
+
+    The payload hangs a rope length below the attachment point; it is carried
+    fully while that is more than ``transition`` above the floor, not at all once
+    it reaches the floor, with a smoothstep (3s² − 2s³) in between.
+    """
+    attach_depth = eta[2] + rotation(eta[3], eta[4], eta[5])[2] @ p.attach
+    s = (p.floor_depth - attach_depth - p.rope_length) / p.transition
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def payload_wrench(p: Payload, eta: np.ndarray) -> np.ndarray:
+    """The body wrench of the rope: the carried wet weight, straight down, at ``attach``."""
+    load = payload_load(p, eta)
+    out = np.zeros(6)
+    if load == 0.0:
+        return out
+    down = rotation(eta[3], eta[4], eta[5])[2]  # earth z axis in body coordinates
+    out[:3] = load * p.wet_weight * down
+    out[3:] = np.cross(p.attach, out[:3])
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Environment:
+    """What acts on the vehicle besides its thrusters: a water current and a payload."""
+
+    current: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    payload: Payload | None = None
+
+    def __post_init__(self) -> None:
+        current = np.asarray(self.current, dtype=float)
+        if current.shape != (3,) or not np.all(np.isfinite(current)):
+            raise ValueError("current: expected 3 finite values (earth frame, m/s)")
+        object.__setattr__(self, "current", current)
+
+
+CALM = Environment()
+
+
+def plant_derivative(
+    v: Vehicle,
+    x: np.ndarray,
+    f_cmd: np.ndarray,
+    w: np.ndarray,
+    lagged: np.ndarray,
+    tc: np.ndarray,
+    env: Environment = CALM,
+) -> np.ndarray:
+    """ẋ of the plant: eq. (2), eq. (1) with τ = B f (+ payload, current), ḟ = (f_cmd − f)/T."""
+    eta, nu, f = x[:6], x[6:12], x[12:]
+    out = np.empty_like(x)
+    out[:6] = jacobian(eta) @ nu
+    if env.payload is not None:
+        w = w + payload_wrench(env.payload, eta)
+    out[6:12] = body_acceleration(v, eta, nu, v.B @ f, w, env.current)
+    out[12:] = np.where(lagged, (f_cmd - f) / np.where(lagged, tc, 1.0), 0.0)
+    return out
+
+
+def rk4_step(
+    v: Vehicle,
+    x: np.ndarray,
+    f_cmd: np.ndarray,
+    w: np.ndarray,
+    dt: float,
+    env: Environment = CALM,
+) -> np.ndarray:
+    """One classical RK4 step of the plant with f_cmd and w held over the step."""
+    tc = time_constants(v)
+    lagged = tc > 0.0
+    k1 = plant_derivative(v, x, f_cmd, w, lagged, tc, env)
+    k2 = plant_derivative(v, x + 0.5 * dt * k1, f_cmd, w, lagged, tc, env)
+    k3 = plant_derivative(v, x + 0.5 * dt * k2, f_cmd, w, lagged, tc, env)
+    k4 = plant_derivative(v, x + dt * k3, f_cmd, w, lagged, tc, env)
+    return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+@dataclass(frozen=True, eq=False)
+class SensorSignals:
+    """Ideal (noise-free) sensor signals at one instant.
+
+    ``depth`` is the depth of the pressure port; ``specific_force`` what an ideal
+    accelerometer at the body origin reads (body frame; [0, 0, −g] at rest and
+    level, z down); ``angular_rate`` the gyro's ω = ν[3:]; ``magnetic_field`` the
+    earth's field expressed in the body frame.
+    """
+
+    depth: float
+    specific_force: np.ndarray
+    angular_rate: np.ndarray
+    magnetic_field: np.ndarray
+
+
+def ideal_sensors(
+    v: Vehicle,
+    eta: np.ndarray,
+    nu: np.ndarray,
+    nu_dot: np.ndarray,
+    sensor_position: np.ndarray,
+    earth_field: np.ndarray,
+) -> SensorSignals:
+    """Ideal sensor signals from the state and ν̇ (see :class:`SensorSignals`).
+
+    The specific force is the acceleration of the body origin relative to the
+    earth, ν̇₁ + ω × ν₁, less gravity, both in body coordinates.
+    """
+    r_t = rotation(eta[3], eta[4], eta[5]).T
+    omega = nu[3:]
+    accel = nu_dot[:3] + np.cross(omega, nu[:3])
+    return SensorSignals(
+        depth=float(eta[2] + r_t[:, 2] @ sensor_position),
+        specific_force=accel - v.gravity * r_t[:, 2],
+        angular_rate=omega.copy(),
+        magnetic_field=r_t @ earth_field,
+    )
