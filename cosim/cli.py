@@ -116,6 +116,59 @@ def _cmd_reference(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_fmu_build(args: argparse.Namespace) -> int:
+    from cosim.fmu_files import copy_fmus
+
+    for path in copy_fmus(args.out):
+        print(f"wrote {path}")
+    return 0
+
+
+def _read_fmu(path: Path):
+    from fmpy import read_model_description
+
+    if not path.is_file():
+        raise UserError(f"{path}: no such FMU")
+    try:
+        return read_model_description(str(path))
+    except Exception as exc:  # fmpy raises bare Exceptions for broken archives and XML
+        raise UserError(f"{path}: not a readable FMU ({exc})") from None
+
+
+def _cmd_fmu_info(args: argparse.Namespace) -> int:
+    md = _read_fmu(args.fmu)
+    print(f"{md.modelName} (FMI {md.fmiVersion}, co-simulation: {md.coSimulation is not None})")
+    print(md.description or "")
+    groups: dict[str, list] = {}
+    for v in md.modelVariables:
+        groups.setdefault(v.causality, []).append(v)
+    for causality in ("input", "output", "parameter", "calculatedParameter", "local"):
+        variables = groups.get(causality, [])
+        if not variables:
+            continue
+        print(f"\n{causality}s ({len(variables)}):")
+        for v in variables:
+            start = "" if v.start is None else f" = {v.start}"
+            unit = f" [{v.unit}]" if getattr(v, "unit", None) else ""
+            print(f"  {v.name}: {v.type}{unit}{start}  {v.description or ''}")
+    return 0
+
+
+def _cmd_fmu_validate(args: argparse.Namespace) -> int:
+    from fmpy.validation import validate_fmu
+
+    failed = 0
+    for path in args.fmus:
+        if not path.is_file():
+            raise UserError(f"{path}: no such FMU")
+        problems = validate_fmu(str(path))
+        print(f"{path}: {'ok' if not problems else f'{len(problems)} problem(s)'}")
+        for p in problems:
+            print(f"  {p}")
+        failed += bool(problems)
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``satsta`` command."""
     parser = argparse.ArgumentParser(
@@ -159,6 +212,22 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--vehicle", default="leonard", help="preset name or TOML path")
     design.add_argument("--design", default=None, help="gain-design TOML")
     design.set_defaults(func=_cmd_gains_design)
+
+    fmu = sub.add_parser("fmu", help="the AUVPlant and AUVController FMUs",
+                         description="Write, describe and validate the FMUs.")
+    fsub = fmu.add_subparsers(dest="fmu_command", required=True, metavar="ACTION")
+    build = fsub.add_parser("build", help="write AUVPlant.fmu and AUVController.fmu",
+                            description="Write the FMUs that the installation built into DIR.")
+    build.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory")
+    build.set_defaults(func=_cmd_fmu_build)
+    info = fsub.add_parser("info", help="print an FMU's interface",
+                           description="Print the variables of an FMU by causality.")
+    info.add_argument("fmu", type=Path, metavar="FMU")
+    info.set_defaults(func=_cmd_fmu_info)
+    validate = fsub.add_parser("validate", help="check FMUs with fmpy's validator",
+                               description="Exit 1 if fmpy reports a problem.")
+    validate.add_argument("fmus", type=Path, nargs="+", metavar="FMU")
+    validate.set_defaults(func=_cmd_fmu_validate)
     return parser
 
 
@@ -166,13 +235,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``satsta`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    from cosim.fmu_files import FmuNotFoundError
     from satsta.design import DesignError
     from satsta.laws import GainError
     from satsta.vehicle import VehicleError
 
     try:
         return args.func(args)
-    except (UserError, VehicleError, GainError, DesignError, OSError) as exc:
+    except (UserError, VehicleError, GainError, DesignError, FmuNotFoundError, OSError) as exc:
         print(f"satsta: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

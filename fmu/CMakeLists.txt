@@ -1,0 +1,62 @@
+# One FMU = the generic glue (fmi2/) + an adapter + model code. Each is built as a
+# shared library, its model description is written by mdgen from the adapter's
+# variable table, and the three are zipped with the sources into <ID>.fmu.
+
+set(FMU_WARNINGS -Wall -Wextra -Werror -pedantic)
+set(FMU_OUT "${CMAKE_BINARY_DIR}/fmus")
+
+function(add_fmu ID)
+  cmake_parse_arguments(ARG "" "" "SOURCES;HEADERS" ${ARGN})
+  set(model_sources ${ARG_SOURCES} fmi2/variables.c)
+  list(TRANSFORM model_sources PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
+
+  add_library(${ID} SHARED "${CMAKE_CURRENT_SOURCE_DIR}/fmi2/fmi2_glue.c" ${model_sources})
+  set_target_properties(${ID} PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
+  target_include_directories(${ID} PRIVATE "${FMI2_INCLUDE_DIR}")
+  target_compile_options(${ID} PRIVATE ${FMU_WARNINGS})
+  # libm explicitly: a library that relies on its host having loaded it fails
+  # in a plain C importer.
+  target_link_libraries(${ID} PRIVATE m)
+  target_link_options(${ID} PRIVATE -Wl,--no-undefined)
+
+  add_executable(${ID}_mdgen "${CMAKE_CURRENT_SOURCE_DIR}/fmi2/mdgen.c" ${model_sources})
+  target_compile_options(${ID}_mdgen PRIVATE ${FMU_WARNINGS})
+  target_link_libraries(${ID}_mdgen PRIVATE m)
+
+  set(stage "${CMAKE_CURRENT_BINARY_DIR}/${ID}")
+  set(fmu_file "${FMU_OUT}/${ID}.fmu")
+  set(copy_sources)
+  foreach(src IN LISTS ARG_SOURCES ARG_HEADERS)
+    list(APPEND copy_sources COMMAND ${CMAKE_COMMAND} -E copy
+         "${CMAKE_CURRENT_SOURCE_DIR}/${src}" "${stage}/sources/${src}")
+  endforeach()
+  foreach(src fmi2/fmi2_glue.c fmi2/model_interface.h fmi2/variables.c fmi2/variables.h)
+    list(APPEND copy_sources COMMAND ${CMAKE_COMMAND} -E copy
+         "${CMAKE_CURRENT_SOURCE_DIR}/${src}" "${stage}/sources/${src}")
+  endforeach()
+  add_custom_command(
+    OUTPUT "${stage}/modelDescription.xml"
+    COMMAND ${CMAKE_COMMAND} -E rm -rf "${stage}"
+    COMMAND ${CMAKE_COMMAND} -E make_directory "${stage}/binaries/linux64"
+    COMMAND $<TARGET_FILE:${ID}_mdgen> "${stage}/modelDescription.xml"
+    COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:${ID}> "${stage}/binaries/linux64/${ID}.so"
+    ${copy_sources}
+    DEPENDS ${ID} ${ID}_mdgen
+    COMMENT "Staging ${ID}"
+    VERBATIM)
+  add_custom_command(
+    OUTPUT "${fmu_file}"
+    COMMAND ${CMAKE_COMMAND} -E make_directory "${FMU_OUT}"
+    COMMAND ${CMAKE_COMMAND} -E tar cf "${fmu_file}" --format=zip
+            modelDescription.xml binaries sources
+    WORKING_DIRECTORY "${stage}"
+    DEPENDS "${stage}/modelDescription.xml"
+    COMMENT "Packaging ${ID}.fmu"
+    VERBATIM)
+  add_custom_target(${ID}_fmu ALL DEPENDS "${fmu_file}")
+  install(FILES "${fmu_file}" DESTINATION cosim/fmus)
+endfunction()
+
+add_fmu(AUVController
+  SOURCES vehicle/vehicle.c controller/laws.c controller/controller_fmu.c
+  HEADERS vehicle/vehicle.h controller/laws.h shared/defaults.h shared/vehicle_vars.h)
