@@ -121,7 +121,8 @@ def simulate_reference(
     for k in range(n_steps + 1):
         t = k * step
         eta, nu = x[:6], x[6:12]
-        if k % n_ctrl == 0:
+        # no sample at the final instant: there is nothing left to hold it over
+        if k % n_ctrl == 0 and k < n_steps:
             eta_d, eta_d_dot, eta_d_ddot = trajectory.evaluate(t)
             eta_dot = jacobian(eta) @ nu
             tau_cmd = controller.sample(eta, eta_dot, eta_d, eta_d_dot, eta_d_ddot)

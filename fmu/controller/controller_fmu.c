@@ -165,6 +165,11 @@ static void copy_diagnostics(Controller *c) {
 
 int model_exit_initialization(ModelData *m, char *msg, size_t n) {
     VehicleModel estimate;
+    /* laws_init says "period"; name the FMU's variable */
+    if (!(isfinite(m->sample_period) && m->sample_period > 0.0)) {
+        snprintf(msg, n, "sample_period: must be positive and finite, got %.17g", m->sample_period);
+        return 1;
+    }
     if (vehicle_init(&estimate, &m->vehicle, msg, n) != VEH_OK) return 1;
     if (laws_init(&m->ctrl, m->law, &m->gains, m->mask, m->sample_period, &estimate, msg, n) !=
         LAW_OK)

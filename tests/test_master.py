@@ -1,0 +1,110 @@
+"""The co-simulation master (cosim.master) on the controller FMU with a Python plant block.
+
+The plant block integrates satsta.plant exactly as the reference loop does, so the
+master's stepping, ordering and recording can be checked against
+satsta.reference bit for bit, independently of the plant FMU.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cosim.fmu_files import fmu_path
+from cosim.fmu_params import controller_parameters, vehicle_parameters
+from cosim.master import Connection, CosimError, Cosimulation, FmuBlock, PythonBlock
+from satsta.kinematics import jacobian
+from satsta.laws import Controller
+from satsta.plant import rk4_step
+from satsta.reference import simulate_reference
+from satsta.thrusters import allocate
+from satsta.trajectory import nominal_depth_yaw
+
+MASK = np.array([0, 0, 1, 0, 0, 1], bool)
+REF = [f"{p}[{i}]" for p in ("eta_d", "eta_d_dot", "eta_d_ddot") for i in range(1, 7)]
+PLANT = [f"{p}[{i}]" for p in ("eta", "eta_dot") for i in range(1, 7)]
+TAU = [f"tau_cmd[{i}]" for i in range(1, 7)]
+
+
+def _system(vehicle, gains, law, *, order="gauss-seidel", dt=0.01, ctrl_step=0.05,
+            break_at=None):
+    traj = nominal_depth_yaw()
+    x = np.zeros(12 + len(vehicle.thrusters))
+    x[:6] = traj.evaluate(0.0)[0]
+    state = {"x": x, "started": False}
+
+    def reference(t, _inputs, out):
+        a, b, c = traj.evaluate(t)
+        out[:6], out[6:12], out[12:] = a, b, c
+
+    def plant(t, tau, out):
+        if state["started"]:  # the first call publishes the initial state
+            state["x"] = rk4_step(vehicle, state["x"], allocate(vehicle, tau), np.zeros(6), dt)
+        state["started"] = True
+        eta = state["x"][:6].copy()
+        if break_at is not None and t >= break_at:
+            eta[4] = math.pi / 2  # an impossible pitch for the controller
+        out[:6] = eta
+        out[6:] = jacobian(state["x"][:6]) @ state["x"][6:12]
+
+    params = vehicle_parameters(vehicle) | controller_parameters(law, gains[law], MASK, 0.05)
+    blocks = [
+        PythonBlock("ref", dt, REF, reference),
+        FmuBlock("ctrl", fmu_path("AUVController"), ctrl_step, params, held_outputs=True),
+        PythonBlock("plant", dt, PLANT, plant, input_names=TAU, held_outputs=False),
+    ]
+    conns = ([Connection(f"ref.{n}", f"ctrl.{n}") for n in REF]
+             + [Connection(f"plant.{n}", f"ctrl.{n}") for n in PLANT]
+             + [Connection(f"ctrl.{n}", f"plant.{n}") for n in TAU])
+    return Cosimulation(blocks, conns, order=order), traj
+
+
+@pytest.mark.parametrize("law", ["sat-sta", "pid"])
+def test_master_reproduces_the_reference_loop_exactly(leonard, gains, law):
+    sim, traj = _system(leonard, gains, law)
+    result = sim.run(30.0)
+    ref = simulate_reference(leonard, Controller(law, gains[law], leonard, MASK, 0.05), traj,
+                             30.0, step=0.01, record_period=0.01)
+    np.testing.assert_array_equal(result.t, ref.t)
+    np.testing.assert_allclose(result.block("plant.eta"), ref.eta, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(result.block("ctrl.tau_cmd"), ref.tau_cmd, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(result.block("ref.eta_d"), ref.eta_d)
+
+
+def test_jacobi_order_delays_the_command_by_one_macro_step(leonard, gains):
+    gs, _ = _system(leonard, gains, "sat-sta", ctrl_step=0.01)
+    jac, _ = _system(leonard, gains, "sat-sta", ctrl_step=0.01, order="jacobi")
+    a, b = gs.run(5.0), jac.run(5.0)
+    # the same law, but in Jacobi order the plant sees each command 10 ms later
+    diff = np.abs(a.block("plant.eta")[:, 2] - b.block("plant.eta")[:, 2]).max()
+    assert 1e-6 < diff < 0.01
+
+
+def test_an_fmu_error_names_block_time_and_reason_and_keeps_the_results(leonard, gains):
+    sim, _ = _system(leonard, gains, "sta", break_at=2.0)
+    with pytest.raises(CosimError) as info:
+        sim.run(10.0)
+    message = str(info.value)
+    # the plant publishes the bad pitch for t = 2.01; the controller samples it at 2.05
+    assert "ctrl: fmi2DoStep failed at t = 2.05 s" in message
+    assert "theta" in message  # the FMU's own log message
+    kept = info.value.result  # every complete row before the failure
+    assert kept is not None and kept.t[-1] == pytest.approx(2.04) and len(kept.t) == 205
+    assert np.all(np.isfinite(kept.values))
+
+
+def test_bad_system_descriptions_are_rejected(leonard, gains):
+    params = vehicle_parameters(leonard)
+    ctrl = FmuBlock("ctrl", fmu_path("AUVController"), 0.05, params)
+    with pytest.raises(KeyError, match=r"no output 'nosuch\.x'"):
+        Cosimulation([ctrl], [Connection("nosuch.x", "ctrl.eta[1]")])
+    src = PythonBlock("src", 0.05, ["y"], lambda t, i, o: None)
+    with pytest.raises(ValueError, match="is not an input"):
+        Cosimulation([src, ctrl], [Connection("src.y", "ctrl.tau_cmd[1]")])
+    with pytest.raises(ValueError, match="not a whole multiple"):
+        Cosimulation([PythonBlock("a", 0.03, ["y"], lambda t, i, o: None), ctrl], [])
+    with pytest.raises(CosimError, match="sample_period"):
+        bad = FmuBlock("ctrl", fmu_path("AUVController"), 0.05, {"sample_period": -1.0})
+        Cosimulation([bad], []).run(1.0)
