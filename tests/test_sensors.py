@@ -1,0 +1,274 @@
+"""Tests for estimation.sensors: configuration, noise statistics, seeding, ideal signals."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from estimation.sensors import (
+    ACCEL_NOISE_DENSITY,
+    GYRO_NOISE_DENSITY,
+    DepthConfig,
+    DepthSensor,
+    IdealSignals,
+    Imu,
+    ImuConfig,
+    Magnetometer,
+    MagnetometerConfig,
+    SensorConfig,
+    SensorSuite,
+    channel_seed,
+    ideal_signals,
+)
+
+G = 9.81
+LEVEL_AT_REST = np.array([0.0, 0.0, -G])
+
+
+def _series_inputs(n: int, rate: float = 100.0) -> dict[str, np.ndarray]:
+    """A smooth, non-trivial set of ideal signals at the IMU times k / rate."""
+    t = np.arange(n) / rate
+    return {
+        "t": t,
+        "depth": 0.3 + 0.1 * np.sin(0.5 * t),
+        "specific_force": np.stack(
+            [0.1 * np.sin(t), 0.05 * np.cos(t), -G + 0.02 * np.sin(2 * t)], axis=1
+        ),
+        "angular_rate": np.stack([0.01 * np.cos(t), -0.02 * np.sin(t), 0.1 * np.ones(n)], axis=1),
+        "heading": 0.1 * t,
+    }
+
+
+# ----------------------------------------------------------------- configuration
+
+
+def test_defaults_are_the_datasheet_figures() -> None:
+    c = SensorConfig()
+    assert c.imu.rate == 100.0 and c.depth.rate == 20.0 and c.magnetometer.rate == 20.0
+    assert c.imu.gyro_noise_density == pytest.approx(math.radians(0.005))
+    assert c.imu.accel_noise_density == pytest.approx(400e-6 * 9.80665)
+    assert c.depth.noise == 0.01
+    assert math.radians(1.0) <= c.magnetometer.heading_noise <= math.radians(2.0)
+    # σ = ND·√f_s, the documented bandwidth assumption.
+    assert c.imu.gyro_sigma == pytest.approx(GYRO_NOISE_DENSITY * 10.0)
+    assert c.imu.accel_sigma == pytest.approx(ACCEL_NOISE_DENSITY * 10.0)
+
+
+def test_from_mapping_reads_every_table() -> None:
+    c = SensorConfig.from_mapping(
+        {
+            "imu": {"rate": 200, "gyro_bias": [0.01, 0.0, -0.02], "accel_resolution": 6e-4},
+            "depth": {"rate": 10.0, "noise": 0.005, "offset": -0.02},
+            "magnetometer": {"hard_iron": [0.1, -0.05], "heading_offset": -0.01},
+        }
+    )
+    assert c.imu.rate == 200.0 and c.imu.gyro_bias == (0.01, 0.0, -0.02)
+    assert c.imu.accel_resolution == 6e-4
+    assert (c.depth.rate, c.depth.noise, c.depth.offset) == (10.0, 0.005, -0.02)
+    assert c.magnetometer.hard_iron == (0.1, -0.05)
+    assert SensorConfig.from_mapping(None) == SensorConfig()
+
+
+@pytest.mark.parametrize(
+    ("mapping", "key"),
+    [
+        ({"imu": {"gyro_nois": 1.0}}, "sensors.imu.gyro_nois"),
+        ({"gps": {}}, "sensors.gps"),
+        ({"depth": {"where": "x"}}, "sensors.depth.where"),
+        ({"depth": {"noise": -0.01}}, "sensors.depth.noise"),
+        ({"imu": {"gyro_noise_density": -1e-5}}, "sensors.imu.gyro_noise_density"),
+        ({"imu": {"accel_bias_random_walk": -1.0}}, "sensors.imu.accel_bias_random_walk"),
+        ({"magnetometer": {"heading_noise": -0.1}}, "sensors.magnetometer.heading_noise"),
+        ({"imu": {"rate": 0}}, "sensors.imu.rate"),
+        ({"depth": {"rate": -20.0}}, "sensors.depth.rate"),
+        ({"depth": {"rate": 200.0}}, "sensors.depth.rate"),
+        ({"magnetometer": {"rate": 101.0}}, "sensors.magnetometer.rate"),
+        ({"imu": {"rate": 10.0}}, "sensors.depth.rate"),  # default 20 Hz depth > 10 Hz IMU
+        ({"imu": {"rate": True}}, "sensors.imu.rate"),
+        ({"imu": {"rate": "100"}}, "sensors.imu.rate"),
+        ({"imu": {"gyro_bias": [0.0, 0.0]}}, "sensors.imu.gyro_bias"),
+        ({"imu": {"accel_bias": 0.1}}, "sensors.imu.accel_bias"),
+        ({"depth": {"resolution": float("nan")}}, "sensors.depth.resolution"),
+        ({"magnetometer": {"hard_iron": [1.0, 0.0]}}, "sensors.magnetometer.hard_iron"),
+        ({"depth": 3}, "sensors.depth"),
+    ],
+)
+def test_invalid_figures_raise_naming_the_key(mapping: dict, key: str) -> None:
+    with pytest.raises(ValueError, match=f"^{re.escape(key)}:"):
+        SensorConfig.from_mapping(mapping)
+
+
+def test_direct_construction_is_validated_too() -> None:
+    with pytest.raises(ValueError, match=r"^sensors\.depth\.noise:"):
+        DepthConfig(noise=-1.0)
+    with pytest.raises(ValueError, match=r"^sensors\.imu\.rate:"):
+        ImuConfig(rate=0.0)
+    with pytest.raises(ValueError, match=r"^sensors\.magnetometer\.rate:"):
+        SensorConfig(magnetometer=MagnetometerConfig(rate=150.0))
+
+
+# ------------------------------------------------------------------------ seeding
+
+
+def _suite_series(config: SensorConfig, seed: int, n: int = 2000):
+    return SensorSuite(config, seed).sample_series(**_series_inputs(n, config.imu.rate))
+
+
+def test_same_seed_gives_bit_identical_measurements() -> None:
+    c = SensorConfig()
+    a, b = _suite_series(c, 7), _suite_series(c, 7)
+    for x, y in ((a.imu.accel, b.imu.accel), (a.imu.gyro, b.imu.gyro), (a.depth, b.depth)):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(a.mag, b.mag)
+    other = _suite_series(c, 8)
+    assert not np.array_equal(a.imu.gyro, other.imu.gyro)
+
+
+def test_step_wise_and_block_sampling_are_bit_identical() -> None:
+    c = SensorConfig.from_mapping({"depth": {"rate": 8.0}, "magnetometer": {"rate": 12.5}})
+    inputs = _series_inputs(600)
+    block = SensorSuite(c, 3).sample_series(**inputs)
+    suite = SensorSuite(c, 3)
+    for i, t in enumerate(inputs["t"]):
+        sig = IdealSignals(
+            inputs["depth"][i],
+            inputs["specific_force"][i],
+            inputs["angular_rate"][i],
+            inputs["heading"][i],
+        )
+        m = suite.sample(t, sig)
+        ref = block.at(i)
+        np.testing.assert_array_equal(m.imu.accel, ref.imu.accel)
+        np.testing.assert_array_equal(m.imu.gyro, ref.imu.gyro)
+        assert m.depth == ref.depth and m.mag == ref.mag
+    # 600 IMU samples at 100 Hz: depth at 8 Hz gives 48 samples, heading at 12.5 Hz 75.
+    assert np.count_nonzero(~np.isnan(block.depth)) == 48
+    assert np.count_nonzero(~np.isnan(block.mag)) == 75
+
+
+def test_changing_the_depth_rate_leaves_the_other_streams_unchanged() -> None:
+    a = _suite_series(SensorConfig(), 11)
+    b = _suite_series(SensorConfig.from_mapping({"depth": {"rate": 5.0, "noise": 0.02}}), 11)
+    np.testing.assert_array_equal(a.imu.accel, b.imu.accel)
+    np.testing.assert_array_equal(a.imu.gyro, b.imu.gyro)
+    np.testing.assert_array_equal(a.mag, b.mag)
+    assert np.count_nonzero(~np.isnan(a.depth)) != np.count_nonzero(~np.isnan(b.depth))
+
+
+def test_changing_an_accelerometer_figure_leaves_the_gyro_unchanged() -> None:
+    a = _suite_series(SensorConfig(), 5)
+    b = _suite_series(SensorConfig.from_mapping({"imu": {"accel_noise_density": 1e-2}}), 5)
+    np.testing.assert_array_equal(a.imu.gyro, b.imu.gyro)
+    assert not np.array_equal(a.imu.accel, b.imu.accel)
+
+
+def test_channel_seeds_depend_on_the_name_only() -> None:
+    root = np.random.SeedSequence(42)
+    a = channel_seed(42, "depth").generate_state(4)
+    b = channel_seed(root, "depth").generate_state(4)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, channel_seed(42, "magnetometer").generate_state(4))
+
+
+# ------------------------------------------------------------------ statistics
+
+
+def test_noise_std_matches_the_configured_figures() -> None:
+    n = 20000
+    c = ImuConfig(gyro_bias_random_walk=0.0, accel_bias_random_walk=0.0, gyro_bias=(0.1, 0, 0))
+    imu = Imu(c, 1)
+    ideal_f = np.tile(LEVEL_AT_REST, (n, 1))
+    ideal_w = np.zeros((n, 3))
+    s = imu.measure_series(ideal_f, ideal_w)
+    # Std-error of a sample σ is σ/√(2n) = 0.5 %; 3 % is six of them.
+    np.testing.assert_allclose((s.accel - ideal_f).std(axis=0), c.accel_sigma, rtol=0.03)
+    np.testing.assert_allclose(
+        (s.gyro - ideal_w - s.gyro_bias).std(axis=0), c.gyro_sigma, rtol=0.03
+    )
+    np.testing.assert_allclose(s.gyro.mean(axis=0), [0.1, 0.0, 0.0], atol=5 * c.gyro_sigma / 141)
+    depth = DepthSensor(DepthConfig(noise=0.015, offset=0.05), 2).measure_series(np.full(n, 1.0))
+    assert (depth - 1.05).std() == pytest.approx(0.015, rel=0.03)
+    assert depth.mean() == pytest.approx(1.05, abs=5 * 0.015 / math.sqrt(n))
+    mag_c = MagnetometerConfig(heading_noise=math.radians(2.0))
+    heading = Magnetometer(mag_c, 3).measure_series(np.full(n, 0.5))
+    assert (heading - 0.5).std() == pytest.approx(math.radians(2.0), rel=0.03)
+
+
+def test_bias_random_walk_variance_grows_linearly() -> None:
+    walk, rate, runs, n = 2e-3, 100.0, 400, 1000
+    c = ImuConfig(rate=rate, gyro_bias_random_walk=walk, gyro_bias=(0.05, 0.0, 0.0))
+    paths = np.stack(
+        [
+            Imu(c, k).measure_series(np.zeros((n, 3)), np.zeros((n, 3))).gyro_bias
+            for k in range(runs)
+        ]
+    )
+    assert np.all(paths[:, 0] == np.array([0.05, 0.0, 0.0]))  # the first sample has the constant
+    for k in (50, 200, 999):
+        var = (paths[:, k] - paths[:, 0]).var(axis=0)
+        expected = walk**2 * k / rate
+        # 400 realisations: the variance estimate's relative std is √(2/400) ≈ 7 %.
+        np.testing.assert_allclose(var, expected, rtol=0.25)
+
+
+def test_quantisation_puts_readings_on_the_lsb_grid() -> None:
+    depth = DepthSensor(DepthConfig(resolution=2.4e-4), 1).measure_series(np.linspace(0, 1, 500))
+    np.testing.assert_allclose(depth / 2.4e-4, np.round(depth / 2.4e-4), atol=1e-6)
+    c = ImuConfig(gyro_resolution=1.3323e-4, accel_resolution=5.9855e-4)
+    s = Imu(c, 1).measure_series(np.tile(LEVEL_AT_REST, (200, 1)), np.zeros((200, 3)))
+    np.testing.assert_allclose(s.gyro / 1.3323e-4, np.round(s.gyro / 1.3323e-4), atol=1e-6)
+    np.testing.assert_allclose(s.accel / 5.9855e-4, np.round(s.accel / 5.9855e-4), atol=1e-6)
+
+
+def test_hard_iron_gives_the_one_cycle_heading_error() -> None:
+    c = MagnetometerConfig(heading_noise=0.0, hard_iron=(0.0, 0.1))
+    psi = np.array([0.0, math.pi / 2, math.pi, -math.pi / 2])
+    err = Magnetometer(c, 1).measure_series(psi) - psi
+    err = (err + math.pi) % (2 * math.pi) - math.pi
+    # h_y shifts the heading by −atan(h_y) at ψ = 0, +atan(h_y) at ψ = π, and not at ±π/2.
+    np.testing.assert_allclose(err, [-math.atan(0.1), 0.0, math.atan(0.1), 0.0], atol=1e-12)
+    offset = Magnetometer(MagnetometerConfig(heading_noise=0.0, heading_offset=0.02), 1)
+    assert offset.measure(3.0) == pytest.approx(3.02)
+    assert offset.measure(3.13) == pytest.approx(3.15 - 2 * math.pi)  # wrapped to (−π, π]
+
+
+# ------------------------------------------------------------------ ideal signals
+
+
+def test_specific_force_at_rest_is_the_reaction_to_gravity(leonard) -> None:
+    zero = np.zeros(6)
+    s = ideal_signals(leonard, [0, 0, 1.0, 0, 0, 0.7], zero, zero)
+    np.testing.assert_allclose(s.specific_force, [0.0, 0.0, -leonard.gravity], atol=1e-15)
+    assert s.depth == 1.0 and s.heading == 0.7
+    # Rolled to starboard (φ > 0): the body's "up" leans to port, −y.
+    phi = 0.3
+    s = ideal_signals(leonard, [0, 0, 0, phi, 0, 0], zero, zero)
+    g = leonard.gravity
+    np.testing.assert_allclose(
+        s.specific_force, [0.0, -g * math.sin(phi), -g * math.cos(phi)], atol=1e-14
+    )
+    # Nose up (θ > 0): the reading leans forward, +x.
+    s = ideal_signals(leonard, [0, 0, 0, 0, 0.2, 0], zero, zero)
+    assert s.specific_force[0] == pytest.approx(g * math.sin(0.2))
+
+
+def test_specific_force_in_a_known_acceleration(leonard) -> None:
+    g = leonard.gravity
+    eta = np.zeros(6)
+    # Sinking with 2 m/s² (z down): the vehicle feels lighter.
+    s = ideal_signals(leonard, eta, np.zeros(6), [0, 0, 2.0, 0, 0, 0])
+    np.testing.assert_allclose(s.specific_force, [0, 0, 2.0 - g])
+    # Free fall reads zero.
+    s = ideal_signals(leonard, eta, np.zeros(6), [0, 0, g, 0, 0, 0])
+    np.testing.assert_allclose(s.specific_force, 0.0, atol=1e-15)
+    # Surging forward at 1 m/s² pushes the proof mass back: reads +1 along x.
+    s = ideal_signals(leonard, eta, np.zeros(6), [1.0, 0, 0, 0, 0, 0])
+    np.testing.assert_allclose(s.specific_force, [1.0, 0, -g])
+    # Turning to starboard (r > 0) at 1 m/s surge: centripetal acceleration u r to starboard.
+    nu = np.array([1.0, 0, 0, 0, 0, 0.5])
+    s = ideal_signals(leonard, eta, nu, np.zeros(6))
+    np.testing.assert_allclose(s.specific_force, [0, 0.5, -g])
+    np.testing.assert_array_equal(s.angular_rate, nu[3:])
