@@ -1,0 +1,330 @@
+"""Scenario files: what to simulate, as TOML, validated with errors that name file and key.
+
+A scenario names the true vehicle (the plant) and the estimated one (the
+controller's model), each a preset with optional ``scale``/``add``/``set``
+changes; the law and its gain design; the controlled DOFs; the reference
+segments; an optional payload; a schedule of disturbance pushes; and the steps.
+The shipped scenarios are in ``cosim/scenarios/``; a user passes a path to their own.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from satsta.laws import LAW_NAMES
+from satsta.plant import Payload
+from satsta.trajectory import DOF_NAMES, Segment, Trajectory
+from satsta.vehicle import Vehicle, VehicleError, load_vehicle
+
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+SHAPES = ("half-sine", "step")
+
+
+class ScenarioError(ValueError):
+    """A scenario file is malformed; the message names the file and the key."""
+
+
+@dataclass(frozen=True, eq=False)
+class Push:
+    """An external body wrench applied from ``start`` for ``duration`` seconds.
+
+    ``half-sine`` ramps up and down smoothly (a push with a stick); ``step`` is
+    constant over the interval.
+    """
+
+    start: float
+    duration: float
+    wrench: np.ndarray
+    shape: str = "half-sine"
+
+    def value(self, t: float) -> float:
+        """The push's profile (0..1) at time t."""
+        s = (t - self.start) / self.duration
+        if s < 0.0 or s >= 1.0:
+            return 0.0
+        return math.sin(math.pi * s) if self.shape == "half-sine" else 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario (see the module docstring)."""
+
+    name: str
+    description: str
+    path: Path
+    duration: float
+    plant_vehicle: Vehicle
+    controller_vehicle: Vehicle
+    law: str
+    gains: str
+    mask: np.ndarray
+    period: float
+    trajectory: Trajectory
+    plant_step: float = 0.001
+    communication_step: float = 0.01
+    current: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    payload: Payload | None = None
+    pushes: tuple[Push, ...] = ()
+    eta0: np.ndarray | None = None
+
+    def disturbance(self, t: float) -> np.ndarray:
+        """The body wrench of the pushes at time t."""
+        w = np.zeros(6)
+        for p in self.pushes:
+            k = p.value(t)
+            if k:
+                w += k * p.wrench
+        return w
+
+
+def scenario_names() -> list[str]:
+    """The scenarios shipped with the package."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
+
+
+def scenario_path(name_or_path: str | Path) -> Path:
+    """Resolve a shipped scenario name or a path to its file."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise ScenarioError(f"{path}: no such scenario file")
+        return path
+    shipped = SCENARIO_DIR / f"{name_or_path}.toml"
+    if not shipped.is_file():
+        raise ScenarioError(f"unknown scenario '{name_or_path}' (shipped: "
+                            f"{', '.join(scenario_names())}; or give a path to a .toml file)")
+    return shipped
+
+
+class _Reader:
+    """Typed access to one TOML table, with errors that say where and what was expected."""
+
+    def __init__(self, path: Path, table: dict[str, Any], where: str = "") -> None:
+        self.path, self.table, self.where = path, table, where
+        self.used: set[str] = set()
+
+    def _key(self, key: str) -> str:
+        return f"{self.where}{key}"
+
+    def fail(self, key: str, expected: str, got: Any = None) -> ScenarioError:
+        extra = "" if got is None else f", got {got!r}"
+        return ScenarioError(f"{self.path}: key '{self._key(key)}': expected {expected}{extra}")
+
+    def has(self, key: str) -> bool:
+        return key in self.table
+
+    def get(self, key: str, default: Any = None, required: bool = False) -> Any:
+        self.used.add(key)
+        if key not in self.table:
+            if required:
+                raise ScenarioError(f"{self.path}: missing key '{self._key(key)}'")
+            return default
+        return self.table[key]
+
+    def number(self, key: str, default: float | None = None, *, required: bool = False,
+               positive: bool = False, nonnegative: bool = False) -> float:
+        value = self.get(key, default, required)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(key, "a number", value)
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.fail(key, "a finite number", value)
+        if positive and value <= 0.0:
+            raise self.fail(key, "a positive number", value)
+        if nonnegative and value < 0.0:
+            raise self.fail(key, "a non-negative number", value)
+        return value
+
+    def vector(self, key: str, n: int, default: Any = None, *, required: bool = False) -> Any:
+        value = self.get(key, default, required)
+        if value is None:
+            return None
+        if (not isinstance(value, list) or len(value) != n
+                or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)):
+            raise self.fail(key, f"a list of {n} numbers", value)
+        arr = np.array(value, dtype=float)
+        if not np.all(np.isfinite(arr)):
+            raise self.fail(key, f"a list of {n} finite numbers", value)
+        return arr
+
+    def string(self, key: str, default: str | None = None, *, required: bool = False,
+               choices: tuple[str, ...] | None = None) -> str:
+        value = self.get(key, default, required)
+        if not isinstance(value, str):
+            raise self.fail(key, "a string", value)
+        if choices is not None and value not in choices:
+            raise self.fail(key, f"one of {', '.join(choices)}", value)
+        return value
+
+    def sub(self, key: str, required: bool = False) -> _Reader | None:
+        value = self.get(key, None, required)
+        if value is None:
+            return None
+        if not isinstance(value, dict):
+            raise self.fail(key, "a table", value)
+        return _Reader(self.path, value, f"{self._key(key)}.")
+
+    def tables(self, key: str) -> list[_Reader]:
+        value = self.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.fail(key, "an array of tables ([[...]])", value)
+        return [_Reader(self.path, v, f"{self._key(key)}[{i}].") for i, v in enumerate(value)]
+
+    def done(self) -> None:
+        unknown = sorted(set(self.table) - self.used)
+        if unknown:
+            raise ScenarioError(f"{self.path}: unknown key '{self._key(unknown[0])}'"
+                                + (f" (and {len(unknown) - 1} more)" if len(unknown) > 1 else ""))
+
+
+_VEHICLE_CHANGE_FIELDS = {
+    "mass": (), "inertia": (3, 3), "r_g": (3,), "r_b": (3,), "buoyancy": (),
+    "added_mass": (6,), "linear_damping": (6,), "quadratic_damping": (6,),
+}
+
+
+def _vehicle(r: _Reader) -> Vehicle:
+    name = r.string("preset", "leonard")
+    try:
+        v = load_vehicle(name if not name.endswith(".toml") else r.path.parent / name)
+    except VehicleError as exc:
+        raise ScenarioError(f"{r.path}: key '{r.where}preset': {exc}") from None
+    changes: dict[str, Any] = {}
+    for op in ("scale", "add", "set"):
+        t = r.sub(op)
+        if t is None:
+            continue
+        for key in list(t.table):
+            if key not in _VEHICLE_CHANGE_FIELDS:
+                raise t.fail(key, f"a vehicle field ({', '.join(_VEHICLE_CHANGE_FIELDS)})")
+            shape = _VEHICLE_CHANGE_FIELDS[key]
+            if shape == ():
+                value: Any = t.number(key)
+            elif shape == (3, 3):
+                raw = t.get(key)
+                arr = np.array(raw, dtype=float) if isinstance(raw, list) else None
+                if arr is None or arr.shape != (3, 3):
+                    raise t.fail(key, "a 3x3 list of numbers", raw)
+                value = arr
+            else:
+                value = t.vector(key, shape[0])
+            base = changes.get(key, getattr(v, key))
+            changes[key] = (base * value if op == "scale" else
+                            base + value if op == "add" else value)
+        t.done()
+    r.done()
+    try:
+        return v.replace(**changes) if changes else v
+    except VehicleError as exc:
+        raise ScenarioError(f"{r.path}: {r.where[:-1]}: {exc}") from None
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load and validate a scenario by shipped name or path.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file, the key and what was expected.
+    """
+    path = scenario_path(name_or_path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    r = _Reader(path, data)
+    name = r.string("name", path.stem)
+    description = r.string("description", "")
+    duration = r.number("duration", required=True, positive=True)
+
+    plant_vehicle = _vehicle(r.sub("plant_vehicle") or _Reader(path, {}, "plant_vehicle."))
+    controller_vehicle = _vehicle(r.sub("controller_vehicle")
+                                  or _Reader(path, {}, "controller_vehicle."))
+
+    c = r.sub("controller", required=True)
+    law = c.string("law", "sat-sta", choices=LAW_NAMES)
+    gains = c.string("gains", "leonard")
+    mask_names = c.get("mask", ["z", "psi"])
+    if (not isinstance(mask_names, list) or not mask_names
+            or not all(isinstance(m, str) and m in DOF_NAMES for m in mask_names)):
+        raise c.fail("mask", f"a non-empty list of DOF names from {', '.join(DOF_NAMES)}",
+                     mask_names)
+    mask = np.array([n in mask_names for n in DOF_NAMES])
+    period = c.number("period", controller_vehicle.control_period, positive=True)
+    c.done()
+
+    p = r.sub("plant") or _Reader(path, {}, "plant.")
+    plant_step = p.number("step", 0.001, positive=True)
+    comm = p.number("communication_step", 0.01, positive=True)
+    current = p.vector("current", 3, [0.0, 0.0, 0.0])
+    eta0 = p.vector("initial", 6)
+    p.done()
+    for key, step in (("plant.communication_step", comm), ("controller.period", period)):
+        if abs(round(step / plant_step) * plant_step - step) > 1e-9 * step or step < plant_step:
+            raise ScenarioError(f"{path}: key '{key}': expected a whole multiple of "
+                                f"plant.step ({plant_step}), got {step}")
+    if abs(round(period / comm) * comm - period) > 1e-9 * period or period < comm:
+        raise ScenarioError(f"{path}: key 'controller.period': expected a whole multiple of "
+                            f"plant.communication_step ({comm}), got {period}")
+
+    ref = r.sub("reference", required=True)
+    initial = ref.vector("initial", 6, required=True)
+    segments = []
+    for s in ref.tables("segment"):
+        dof = s.string("dof", required=True, choices=DOF_NAMES)
+        start = s.number("start", required=True, nonnegative=True)
+        seg_duration = s.number("duration", required=True, positive=True)
+        target = s.number("target", required=True)
+        unit = s.string("unit", "rad" if DOF_NAMES.index(dof) >= 3 else "m",
+                        choices=("m", "rad", "deg"))
+        s.done()
+        if unit == "deg":
+            target = math.radians(target)
+        segments.append(Segment(dof, start, seg_duration, target))
+    ref.done()
+    try:
+        trajectory = Trajectory(initial, segments, t_final=duration)
+    except ValueError as exc:
+        raise ScenarioError(f"{path}: key 'reference.segment': {exc}") from None
+
+    payload = None
+    pl = r.sub("payload")
+    if pl is not None:
+        attach = pl.vector("attach", 3, [0.0, 0.0, 0.0])
+        try:
+            payload = Payload(
+                mass=pl.number("mass", required=True, nonnegative=True),
+                volume=pl.number("volume", 0.0, nonnegative=True),
+                rope_length=pl.number("rope_length", required=True, positive=True),
+                floor_depth=pl.number("floor_depth", required=True, positive=True),
+                transition=pl.number("transition", 0.01, positive=True),
+                attach=attach,
+                gravity=plant_vehicle.gravity,
+            )
+        except ValueError as exc:
+            raise ScenarioError(f"{path}: {exc}") from None
+        pl.done()
+
+    pushes = []
+    for d in r.tables("disturbance"):
+        pushes.append(Push(
+            start=d.number("start", required=True, nonnegative=True),
+            duration=d.number("duration", required=True, positive=True),
+            wrench=d.vector("wrench", 6, required=True),
+            shape=d.string("shape", "half-sine", choices=SHAPES),
+        ))
+        d.done()
+    r.done()
+    return Scenario(
+        name=name, description=description, path=path, duration=duration,
+        plant_vehicle=plant_vehicle, controller_vehicle=controller_vehicle, law=law,
+        gains=gains, mask=mask, period=period, trajectory=trajectory, plant_step=plant_step,
+        communication_step=comm, current=current, payload=payload, pushes=tuple(pushes),
+        eta0=eta0,
+    )
