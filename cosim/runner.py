@@ -1,0 +1,93 @@
+"""A scenario as a co-simulation: reference and disturbance block, controller FMU, plant FMU.
+
+Execution order (Gauss-Seidel): the reference block computes ηd, η̇d, η̈d and the
+disturbance wrench at t; the controller samples the plant's outputs at t; the
+plant integrates over the step with the wrench the controller just commanded.
+This is the order of :func:`satsta.reference.simulate_reference`, which the
+co-simulation reproduces.
+
+The FMUs are any with the documented interface: pass ``plant_fmu`` or
+``controller_fmu`` to swap in your own with the same variable names.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from cosim.fmu_files import fmu_path
+from cosim.fmu_params import controller_parameters, vehicle_parameters
+from cosim.master import Connection, CosimResult, Cosimulation, FmuBlock, PythonBlock
+from cosim.scenario import Scenario
+from satsta.design import design_gains, load_design
+
+DOF6 = range(1, 7)
+REF_OUT = [f"{p}[{i}]" for p in ("eta_d", "eta_d_dot", "eta_d_ddot") for i in DOF6]
+W_OUT = [f"w_ext[{i}]" for i in DOF6]
+CTRL_IN = [f"{p}[{i}]" for p in ("eta", "eta_dot") for i in DOF6]
+TAU = [f"tau_cmd[{i}]" for i in DOF6]
+
+
+def plant_parameters(s: Scenario) -> dict[str, float | int | bool]:
+    """AUVPlant parameters for a scenario: the true vehicle, steps, payload, initial state."""
+    out = vehicle_parameters(s.plant_vehicle)
+    out["internal_step"] = s.plant_step
+    eta0 = s.trajectory.evaluate(0.0)[0] if s.eta0 is None else s.eta0
+    for i in DOF6:
+        out[f"eta0[{i}]"] = float(eta0[i - 1])
+    for i in range(1, 4):  # an input: its start value holds, as nothing drives it
+        out[f"current[{i}]"] = float(s.current[i - 1])
+    if s.payload is not None:
+        p = s.payload
+        out |= {"payload_mass": p.mass, "payload_volume": p.volume, "rope_length": p.rope_length,
+                "floor_depth": p.floor_depth, "payload_transition": p.transition,
+                "water_density": p.water_density}
+        for i in range(1, 4):
+            out[f"payload_attach[{i}]"] = float(p.attach[i - 1])
+    return out
+
+
+def scenario_gains(s: Scenario) -> dict[str, object]:
+    """The four laws' gains for the scenario's estimated vehicle, by the one design procedure."""
+    return design_gains(s.controller_vehicle, load_design(s.gains))
+
+
+def build_system(
+    s: Scenario,
+    law: str | None = None,
+    *,
+    plant_fmu: Path | None = None,
+    controller_fmu: Path | None = None,
+    communication_step: float | None = None,
+    record: list[str] | None = None,
+) -> Cosimulation:
+    """The co-simulation of scenario ``s`` with ``law`` (default: the scenario's)."""
+    law = law or s.law
+    gains = scenario_gains(s)
+    h = communication_step or s.communication_step
+    traj = s.trajectory
+
+    def reference(t: float, _inputs: np.ndarray, out: np.ndarray) -> None:
+        a, b, c = traj.evaluate(t)
+        out[:6], out[6:12], out[12:18] = a, b, c
+        out[18:] = s.disturbance(t)
+
+    ctrl_params = vehicle_parameters(s.controller_vehicle) | controller_parameters(
+        law, gains[law], s.mask, s.period)
+    blocks = [
+        PythonBlock("ref", h, REF_OUT + W_OUT, reference),
+        FmuBlock("ctrl", controller_fmu or fmu_path("AUVController"), s.period, ctrl_params,
+                 held_outputs=True),
+        FmuBlock("plant", plant_fmu or fmu_path("AUVPlant"), h, plant_parameters(s)),
+    ]
+    conns = ([Connection(f"ref.{n}", f"ctrl.{n}") for n in REF_OUT]
+             + [Connection(f"plant.{n}", f"ctrl.{n}") for n in CTRL_IN]
+             + [Connection(f"ctrl.{n}", f"plant.{n}") for n in TAU]
+             + [Connection(f"ref.{n}", f"plant.{n}") for n in W_OUT])
+    return Cosimulation(blocks, conns, record=record)
+
+
+def run_scenario(s: Scenario, law: str | None = None, **kwargs) -> CosimResult:
+    """Run scenario ``s`` with ``law``; keyword arguments go to :func:`build_system`."""
+    return build_system(s, law, **kwargs).run(s.duration)
