@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import math
 
+# The law names and their order live in cosim.report, beside the paper's Tables 2 and 3;
+# re-exported here so that existing imports keep working.
+from cosim.report import LAW_TITLES, PSI, Z
 from satsta.metrics import TrackingMetrics
 
-#: Column order and display names of the laws, as in the paper's Tables 2 and 3.
-LAW_TITLES = {"sta": "STA", "sat-sta": "Sat-STA", "asta": "Adaptive STA", "pid": "PID"}
-
-Z, PSI = 2, 5
+__all__ = ["LAW_TITLES", "metrics_table"]
 
 
 def metrics_table(metrics: dict[str, TrackingMetrics]) -> str:
