@@ -267,10 +267,13 @@ def _sat_sta(
 ) -> np.ndarray:
     """u_sat of eqs. (11), (13), element-wise (errata), and the update of Λ by eq. (12)."""
     sgn = np.sign(sigma)
-    u = -g.k1 * sat(np.sqrt(np.abs(sigma)), g.delta) * sgn + s.integral
+    # Gains on uncontrolled DOFs are unchecked and unused: keep them out of sat and 1/k3.
+    delta = np.where(mask, g.delta, 1.0)
+    k3 = np.where(mask, g.k3, 1.0)
+    u = -g.k1 * sat(np.sqrt(np.abs(sigma)), delta) * sgn + s.integral
     # Exact ZOH solution of Λ̇ = −k2 sgn σ − k3 Λ over one period.
-    decay = np.exp(-g.k3 * h)
-    new = decay * s.integral - (1.0 - decay) / g.k3 * g.k2 * sgn
+    decay = np.exp(-k3 * h)
+    new = decay * s.integral - (1.0 - decay) / k3 * g.k2 * sgn
     s.integral = np.where(mask, new, s.integral)
     return u
 
@@ -291,7 +294,9 @@ def _asta(g: AstaGains, s: LawState, sigma: np.ndarray, h: float, mask: np.ndarr
     u = -k1 * np.sqrt(np.abs(sigma)) * sgn + s.integral
     # eq. (40), read as the adaptation rate of Shtessel et al. (2012).
     rate = np.where(
-        k1 > g.k1_min, g.omega * np.sqrt(g.zeta / 2.0) * np.sign(np.abs(sigma) - g.mu), g.eta_bar
+        k1 > g.k1_min,
+        g.omega * np.sqrt(np.where(mask, g.zeta, 0.0) / 2.0) * np.sign(np.abs(sigma) - g.mu),
+        g.eta_bar,
     )
     s.integral = np.where(mask, s.integral - h * k2 * sgn, s.integral)
     s.k1 = np.where(mask, k1 + h * rate, k1)

@@ -198,3 +198,20 @@ def test_jacobian_transpose_maps_earth_wrench_to_body(leonard, gains):
     nu = jacobian_inv(eta) @ eta_dot
     tau_eta = jacobian_inv(eta).T @ tau
     assert tau @ nu == pytest.approx(tau_eta @ (jacobian(eta) @ nu), rel=1e-10)
+
+
+def test_gains_on_uncontrolled_dofs_are_not_used(leonard, gains):
+    """Zero δ, k3 and ζ off the mask are accepted (not checked) and change nothing."""
+    import warnings
+
+    sat_g = gains["sat-sta"]
+    odd = type(sat_g)(gamma=sat_g.gamma, k1=sat_g.k1, k2=sat_g.k2,
+                      k3=np.where(DEPTH_YAW, sat_g.k3, 0.0),
+                      delta=np.where(DEPTH_YAW, sat_g.delta, 0.0))
+    rng = np.random.default_rng(5)
+    eta, eta_dot, ref = _state(rng)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        a = Controller("sat-sta", sat_g, leonard, DEPTH_YAW, H).sample(eta, eta_dot, *ref)
+        b = Controller("sat-sta", odd, leonard, DEPTH_YAW, H).sample(eta, eta_dot, *ref)
+    np.testing.assert_array_equal(a, b)

@@ -1,0 +1,234 @@
+/*
+ * plant.c - fixed-step RK4 integration of the vehicle plant (see plant.h),
+ * operation for operation as satsta.reference.plant_derivative and rk4_step.
+ */
+#include "plant.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+static void set_msg(char *msg, size_t n, const char *fmt, ...)
+{
+    va_list ap;
+    if (msg == NULL || n == 0) {
+        return;
+    }
+    va_start(ap, fmt);
+    vsnprintf(msg, n, fmt, ap);
+    va_end(ap);
+}
+
+/* "eta[2]", "nu[4]" or "f[1]" for state index i. */
+static void state_name(int i, char *buf, size_t n)
+{
+    if (i < 6) {
+        snprintf(buf, n, "eta[%d]", i);
+    } else if (i < 12) {
+        snprintf(buf, n, "nu[%d]", i - 6);
+    } else {
+        snprintf(buf, n, "f[%d]", i - 12);
+    }
+}
+
+static int first_non_finite(const double *x, int count)
+{
+    int i;
+    for (i = 0; i < count; ++i) {
+        if (!isfinite(x[i])) {
+            return i;
+        }
+    }
+    return -1;
+}
+
+int plant_init(Plant *pl, const VehicleParams *p, char *msg, size_t n)
+{
+    int rc;
+    memset(pl, 0, sizeof *pl);
+    rc = vehicle_init(&pl->vehicle, p, msg, n);
+    if (rc != VEH_OK) {
+        return PLANT_ERR_PARAM;
+    }
+    pl->n_state = 12 + p->n_thrusters;
+    return PLANT_OK;
+}
+
+int plant_set_state(Plant *pl, const double eta[6], const double nu[6], const double *f,
+                    char *msg, size_t n)
+{
+    double x[VEH_MAX_STATE];
+    char name[16];
+    int i, bad;
+    for (i = 0; i < 6; ++i) {
+        x[i] = eta[i];
+        x[6 + i] = nu[i];
+    }
+    for (i = 12; i < pl->n_state; ++i) {
+        x[i] = (f != NULL) ? f[i - 12] : 0.0;
+    }
+    bad = first_non_finite(x, pl->n_state);
+    if (bad >= 0) {
+        state_name(bad, name, sizeof name);
+        set_msg(msg, n, "%s: must be finite", name);
+        return PLANT_ERR_ARG;
+    }
+    memcpy(pl->x, x, sizeof(double) * (size_t)pl->n_state);
+    return PLANT_OK;
+}
+
+int plant_eta_dot(const Plant *pl, double eta_dot[6])
+{
+    return vehicle_eta_dot(pl->x, pl->x + 6, eta_dot) == VEH_OK ? PLANT_OK : PLANT_ERR_PITCH;
+}
+
+void plant_wrench(const Plant *pl, double tau[6])
+{
+    vehicle_applied_wrench(&pl->vehicle, pl->x + 12, tau);
+}
+
+int plant_derivative(const VehicleModel *v, const double *x, const double *f_cmd,
+                     const double w[6], double *x_dot)
+{
+    double tau[6];
+    /* eq. (2), eq. (1) with tau = B f, and f_dot = (f_cmd - f)/T. */
+    vehicle_applied_wrench(v, x + 12, tau);
+    if (vehicle_rates(v, x, x + 6, tau, w, x_dot, x_dot + 6) != VEH_OK) {
+        return PLANT_ERR_PITCH;
+    }
+    vehicle_thruster_rate(v, x + 12, f_cmd, x_dot + 12);
+    return PLANT_OK;
+}
+
+int plant_rk4_step(const VehicleModel *v, const double *x, const double *f_cmd,
+                   const double w[6], double dt, double *x_out)
+{
+    const int ns = 12 + v->p.n_thrusters;
+    const double half = 0.5 * dt, sixth = dt / 6.0;
+    double k1[VEH_MAX_STATE], k2[VEH_MAX_STATE], k3[VEH_MAX_STATE], k4[VEH_MAX_STATE];
+    double xs[VEH_MAX_STATE];
+    int i;
+
+    if (plant_derivative(v, x, f_cmd, w, k1) != PLANT_OK) {
+        return PLANT_ERR_PITCH;
+    }
+    for (i = 0; i < ns; ++i) {
+        xs[i] = x[i] + half * k1[i];
+    }
+    if (plant_derivative(v, xs, f_cmd, w, k2) != PLANT_OK) {
+        return PLANT_ERR_PITCH;
+    }
+    for (i = 0; i < ns; ++i) {
+        xs[i] = x[i] + half * k2[i];
+    }
+    if (plant_derivative(v, xs, f_cmd, w, k3) != PLANT_OK) {
+        return PLANT_ERR_PITCH;
+    }
+    for (i = 0; i < ns; ++i) {
+        xs[i] = x[i] + dt * k3[i];
+    }
+    if (plant_derivative(v, xs, f_cmd, w, k4) != PLANT_OK) {
+        return PLANT_ERR_PITCH;
+    }
+    for (i = 0; i < ns; ++i) {
+        x_out[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+    return PLANT_OK;
+}
+
+int plant_substeps(double h_comm, double h, long *n_whole, double *h_last)
+{
+    double ratio, whole;
+    *n_whole = 0;
+    *h_last = 0.0;
+    if (!(isfinite(h) && h > 0.0) || !(isfinite(h_comm) && h_comm >= 0.0)) {
+        return PLANT_ERR_ARG;
+    }
+    if (h_comm == 0.0) {
+        return PLANT_OK;
+    }
+    ratio = h_comm / h;
+    if (!(ratio <= (double)PLANT_MAX_SUBSTEPS)) {
+        return PLANT_ERR_ARG;
+    }
+    /* A whole multiple within the tolerance: round(h_comm/h) steps of exactly h. */
+    whole = floor(ratio + 0.5);
+    if (whole >= 1.0 && fabs(whole * h - h_comm) <= PLANT_MULTIPLE_RTOL * h_comm) {
+        *n_whole = (long)whole;
+        return PLANT_OK;
+    }
+    /* Otherwise the whole steps that fit, then the remainder as one partial step. */
+    whole = floor(ratio);
+    while (whole > 0.0 && whole * h > h_comm) {
+        whole -= 1.0;
+    }
+    *n_whole = (long)whole;
+    *h_last = h_comm - whole * h;
+    return PLANT_OK;
+}
+
+int plant_advance(Plant *pl, const double *f_cmd, const double w[6], double h_comm,
+                  double h_internal, char *msg, size_t n)
+{
+    const VehicleModel *v = &pl->vehicle;
+    const int nt = v->p.n_thrusters;
+    double x[VEH_MAX_STATE], h_last;
+    char name[16], num[40], num2[40];
+    long n_whole, n_steps, k;
+    int i, bad, rc;
+
+    for (i = 0; i < nt; ++i) {
+        if (!isfinite(f_cmd[i])) {
+            vehicle_format_double(f_cmd[i], num, sizeof num);
+            set_msg(msg, n, "f_cmd[%d]: must be finite, got %s", i, num);
+            return PLANT_ERR_ARG;
+        }
+    }
+    for (i = 0; i < 6; ++i) {
+        if (!isfinite(w[i])) {
+            vehicle_format_double(w[i], num, sizeof num);
+            set_msg(msg, n, "w[%d]: must be finite, got %s", i, num);
+            return PLANT_ERR_ARG;
+        }
+    }
+    if (plant_substeps(h_comm, h_internal, &n_whole, &h_last) != PLANT_OK) {
+        vehicle_format_double(h_comm, num, sizeof num);
+        vehicle_format_double(h_internal, num2, sizeof num2);
+        set_msg(msg, n,
+                "step: need a finite h_comm >= 0 and a finite h_internal > 0 with at most %ld "
+                "substeps, got h_comm = %s s, h_internal = %s s",
+                PLANT_MAX_SUBSTEPS, num, num2);
+        return PLANT_ERR_ARG;
+    }
+    memcpy(x, pl->x, sizeof(double) * (size_t)pl->n_state);
+    /* Thrusters without lag follow the command at once (simulate_reference). */
+    for (i = 0; i < nt; ++i) {
+        if (v->p.thruster[i].time_constant == 0.0) {
+            x[12 + i] = f_cmd[i];
+        }
+    }
+    n_steps = n_whole + (h_last > 0.0 ? 1 : 0);
+    for (k = 0; k < n_steps; ++k) {
+        const double dt = (k < n_whole) ? h_internal : h_last;
+        rc = plant_rk4_step(v, x, f_cmd, w, dt, x);
+        if (rc != PLANT_OK) {
+            vehicle_format_double(x[4], num, sizeof num);
+            set_msg(msg, n,
+                    "eta[4] (theta): an RK4 stage of substep %ld reached |theta| >= pi/2 - 0.001 "
+                    "(Assumption 1; J(eta) is singular at +-pi/2); theta = %s rad at the start "
+                    "of the substep",
+                    k, num);
+            return PLANT_ERR_PITCH;
+        }
+        bad = first_non_finite(x, pl->n_state);
+        if (bad >= 0) {
+            state_name(bad, name, sizeof name);
+            set_msg(msg, n, "%s: the plant state is not finite after substep %ld (diverged)",
+                    name, k);
+            return PLANT_ERR_DIVERGED;
+        }
+    }
+    memcpy(pl->x, x, sizeof(double) * (size_t)pl->n_state);
+    return PLANT_OK;
+}

@@ -1,0 +1,176 @@
+/*
+ * vehicle.h - the 6-DOF vehicle model of the paper in C: parameters and their
+ * validation, the derived constants (M, M^-1, B, B^+), kinematics J(eta) of
+ * eq. (2), the body-frame model of eq. (1), the earth-frame terms of eq. (3),
+ * thruster allocation with force limits and the first-order thruster lag.
+ *
+ * This is the C mirror of the Python reference satsta/{kinematics, dynamics,
+ * thrusters, vehicle, angles}.py: same formulas, same order of operations
+ * where it matters for rounding. Pure functions, no globals, no heap, fixed
+ * maximum sizes; every struct is plain data without pointers, so it can be
+ * copied with memcpy (FMU state save/restore). Knows nothing of FMI.
+ *
+ * Conventions (ARCHITECTURE.md): SI units, radians, NED earth frame,
+ * eta = [x, y, z, phi, theta, psi], nu = [u, v, w, p, q, r],
+ * tau = [X, Y, Z, K, M, N]. Matrices are row-major double[rows][cols].
+ *
+ * Return codes: VEH_OK (0) on success; otherwise one of the VEH_ERR_* values.
+ * Functions taking (char *msg, size_t n) write a one-line message naming the
+ * field or variable and the reason (msg may be NULL).
+ */
+#ifndef SATSTA_VEHICLE_H
+#define SATSTA_VEHICLE_H
+
+#include <stddef.h>
+
+#define VEH_MAX_THRUSTERS 12
+#define VEH_NAME_LEN 32
+/* Plant state size: eta (6), nu (6), thruster forces (n). */
+#define VEH_MAX_STATE (12 + VEH_MAX_THRUSTERS)
+
+/* |theta| may come no closer than this to pi/2 (Assumption 1), rad. */
+#define VEH_PITCH_MARGIN 1e-3
+/* A thruster direction is a unit vector when ||d| - 1| <= this. */
+#define VEH_UNIT_TOLERANCE 1e-9
+/* numpy.linalg.pinv's default cutoff, relative to the largest singular value. */
+#define VEH_PINV_RCOND 1e-15
+
+#define VEH_PI 3.14159265358979323846
+
+enum {
+    VEH_OK = 0,
+    VEH_ERR_PARAM = 1, /* invalid vehicle parameter */
+    VEH_ERR_PITCH = 2, /* |theta| >= pi/2 - VEH_PITCH_MARGIN: J(eta) singular */
+    VEH_ERR_ARG = 3,   /* invalid argument (unknown method, non-finite input) */
+    VEH_ERR_NUMERIC = 4 /* a numerical routine failed (e.g. SVD did not converge) */
+};
+
+typedef enum { VEH_ALLOC_SCALE = 0, VEH_ALLOC_CLIP = 1 } VehAllocMethod;
+
+/* One thruster (satsta.vehicle.Thruster). */
+typedef struct {
+    double position[3];   /* point of application, body frame, m */
+    double direction[3];  /* unit vector of positive thrust, body frame */
+    double f_min, f_max;  /* force limits, N, f_min < f_max */
+    double time_constant; /* first-order lag, s (0: force follows at once) */
+    char name[VEH_NAME_LEN]; /* label for messages; may be empty */
+} VehicleThruster;
+
+/* Parameters of Fossen's 6-DOF model, eq. (1) (satsta.vehicle.Vehicle). */
+typedef struct {
+    double mass;              /* kg */
+    double inertia[3][3];     /* about the CG, body axes, kg m^2 */
+    double r_g[3], r_b[3];    /* centres of gravity and buoyancy, m */
+    double gravity;           /* m/s^2 */
+    double buoyancy;          /* N; the weight is W = mass * gravity */
+    double added_mass[6];     /* M_A = diag(added_mass) */
+    double linear_damping[6]; /* D(nu) = diag(lin) + diag(quad)|nu| */
+    double quadratic_damping[6];
+    int actuated[6];          /* 0/1: DOFs the thrusters must actuate */
+    int n_thrusters;          /* 1 .. VEH_MAX_THRUSTERS */
+    VehicleThruster thruster[VEH_MAX_THRUSTERS];
+} VehicleParams;
+
+/* A validated vehicle with its constant derived matrices. */
+typedef struct {
+    VehicleParams p;
+    double weight;                        /* W = mass * gravity, N */
+    double M[6][6];                       /* M = M_RB + M_A, eq. (1) */
+    double M_inv[6][6];
+    double B[6][VEH_MAX_THRUSTERS];       /* configuration matrix, tau = B f */
+    double B_pinv[VEH_MAX_THRUSTERS][6];  /* Moore-Penrose pseudo-inverse of B */
+} VehicleModel;
+
+/* The matrices of eq. (3) at one (eta, nu) (satsta.dynamics.EarthFrameTerms). */
+typedef struct {
+    double M[6][6];
+    double C[6][6];
+    double D[6][6];
+    double g[6];
+    double J[6][6];
+    double J_inv[6][6];
+} VehicleEarthTerms;
+
+/* ---- parameters ---------------------------------------------------------- */
+
+/* Check every parameter as satsta.vehicle._validate does, in the same order and
+ * with the same messages (field name first, e.g. "mass: must be positive, got
+ * -1.0"). Returns VEH_OK or VEH_ERR_PARAM. */
+int vehicle_validate(const VehicleParams *p, char *msg, size_t n);
+
+/* Validate p and derive M, M^-1, B and B^+ into *v. On error *v is unspecified. */
+int vehicle_init(VehicleModel *v, const VehicleParams *p, char *msg, size_t n);
+
+/* ---- kinematics, eq. (2) -------------------------------------------------- */
+
+/* VEH_OK when |theta| < pi/2 - VEH_PITCH_MARGIN, else VEH_ERR_PITCH (also NaN). */
+int vehicle_check_pitch(double theta, char *msg, size_t n);
+/* R(Theta) = Rz(psi) Ry(theta) Rx(phi), body to earth (Fossen 2011, eq. 2.18). */
+void vehicle_rotation(double phi, double theta, double psi, double R[3][3]);
+/* T(Theta), Theta_dot = T omega (Fossen 2011, eq. 2.41). */
+int vehicle_euler_rate(double phi, double theta, double T[3][3]);
+/* T(Theta)^-1 in closed form. */
+int vehicle_euler_rate_inv(double phi, double theta, double T_inv[3][3]);
+/* J(eta) = diag(R, T) of eq. (2). */
+int vehicle_jacobian(const double eta[6], double J[6][6]);
+/* J(eta)^-1 = diag(R^T, T^-1). */
+int vehicle_jacobian_inv(const double eta[6], double J_inv[6][6]);
+/* J_dot(eta, nu) along eta_dot = J nu, used by C_eta in eq. (3). */
+int vehicle_jacobian_dot(const double eta[6], const double nu[6], double J_dot[6][6]);
+/* eta_dot = J(eta) nu, eq. (2). */
+int vehicle_eta_dot(const double eta[6], const double nu[6], double eta_dot[6]);
+/* S(a), with S(a) b = a x b. */
+void vehicle_skew(const double a[3], double S[3][3]);
+
+/* ---- dynamics, eqs. (1) and (3) ------------------------------------------- */
+
+/* M_RB about the body origin with the CG at r_g (Fossen 2011, eq. 3.44). */
+void vehicle_rigid_body_mass(const VehicleParams *p, double M_rb[6][6]);
+/* M = M_RB + diag(added_mass), eq. (1). */
+void vehicle_mass_matrix(const VehicleParams *p, double M[6][6]);
+/* Coriolis-centripetal matrix of a symmetric inertia m (Fossen 2011, Thm 3.2).
+ * (ISO C before C23 needs a cast to pass a non-const double[6][6] here:
+ * vehicle_coriolis_of((const double (*)[6])m, nu, C).) */
+void vehicle_coriolis_of(const double m[6][6], const double nu[6], double C[6][6]);
+/* C(nu) = C_RB + C_A of eq. (1), = coriolis_of(M, nu). */
+void vehicle_coriolis(const VehicleModel *v, const double nu[6], double C[6][6]);
+/* D(nu) = diag(D_l + D_q |nu|) of eq. (1). */
+void vehicle_damping(const VehicleModel *v, const double nu[6], double D[6][6]);
+/* g(eta) of eq. (1): weight at r_g, buoyancy at r_b (Fossen 2011, 4.5). */
+void vehicle_restoring(const VehicleModel *v, const double eta[6], double g[6]);
+/* nu_dot = M^-1 [tau + w - C(nu) nu - D(nu) nu - g(eta)], eq. (1); w may be NULL. */
+void vehicle_body_acceleration(const VehicleModel *v, const double eta[6], const double nu[6],
+                               const double tau[6], const double w[6], double nu_dot[6]);
+/* eta_dot = J(eta) nu (eq. 2) and nu_dot of eq. (1) in one evaluation, the
+ * right-hand side of the plant; VEH_ERR_PITCH near theta = +-pi/2. */
+int vehicle_rates(const VehicleModel *v, const double eta[6], const double nu[6],
+                  const double tau[6], const double w[6], double eta_dot[6], double nu_dot[6]);
+/* M_eta, C_eta (with the J_dot term), D_eta, g_eta of eq. (3), plus J and J^-1. */
+int vehicle_earth_terms(const VehicleModel *v, const double eta[6], const double nu[6],
+                        VehicleEarthTerms *out);
+
+/* ---- thrusters ------------------------------------------------------------ */
+
+/* The 6 x n configuration matrix: column i = [d_i; r_i x d_i] (Fossen 2011, 11.2).
+ * Columns n .. VEH_MAX_THRUSTERS-1 are set to zero. */
+void vehicle_configuration_matrix(const VehicleParams *p, double B[6][VEH_MAX_THRUSTERS]);
+/* Thruster forces f (n values) for a body wrench tau within the limits, as
+ * satsta.thrusters.allocate: f = B^+ tau, then uniform scaling (VEH_ALLOC_SCALE)
+ * or per-thruster clipping (VEH_ALLOC_CLIP). VEH_ERR_ARG for an unknown method. */
+int vehicle_allocate(const VehicleModel *v, const double tau[6], int method, double *f);
+/* f_dot = (f_cmd - f)/T for lagged thrusters, 0 where T = 0. */
+void vehicle_thruster_rate(const VehicleModel *v, const double *f, const double *f_cmd,
+                           double *f_dot);
+/* tau = B f. */
+void vehicle_applied_wrench(const VehicleModel *v, const double *f, double tau[6]);
+
+/* ---- helpers shared with the laws and the plant --------------------------- */
+
+/* Wrap an angle to (-pi, pi] exactly as satsta.angles.wrap_angle; NaN for non-finite. */
+double vehicle_wrap_angle(double a);
+/* Format x as Python's repr(float) does ("1.0", "0.1", "1e-07", "nan"). */
+void vehicle_format_double(double x, char *buf, size_t n);
+/* Format n values as a Python list of floats, "[1.0, 2.0]". */
+void vehicle_format_list(const double *x, int count, char *buf, size_t n);
+
+#endif /* SATSTA_VEHICLE_H */
