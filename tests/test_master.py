@@ -70,6 +70,8 @@ def test_master_reproduces_the_reference_loop_exactly(leonard, gains, law):
     np.testing.assert_array_equal(result.t, ref.t)
     np.testing.assert_allclose(result.block("plant.eta"), ref.eta, rtol=0, atol=1e-12)
     np.testing.assert_allclose(result.block("ctrl.tau_cmd"), ref.tau_cmd, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(result.block("ctrl.tau_eta_cmd"), ref.tau_eta_cmd, rtol=0,
+                               atol=1e-9)
     np.testing.assert_array_equal(result.block("ref.eta_d"), ref.eta_d)
 
 

@@ -28,7 +28,7 @@ struct ModelInstance_ {
     /* inputs */
     double eta[6], eta_dot[6], eta_d[6], eta_d_dot[6], eta_d_ddot[6];
     /* outputs */
-    double tau_cmd[6], sigma[6], integral[6], k1[6];
+    double tau_cmd[6], tau_eta_cmd[6], sigma[6], integral[6], k1[6];
     /* internal */
     LawController ctrl;
     double t0;          /* time of the first sample */
@@ -63,6 +63,8 @@ static const VarInfo variables[] = {
     IN6("eta_d_dot", 130, eta_d_dot, "m/s", "rad/s", "desired pose rate"),
     IN6("eta_d_ddot", 140, eta_d_ddot, "m/s2", "rad/s2", "desired pose acceleration"),
     OUT6("tau_cmd", 200, tau_cmd, "N", "N.m", "commanded body wrench [X, Y, Z, K, M, N]"),
+    OUT6("tau_eta_cmd", 240, tau_eta_cmd, "N", "N.m",
+         "the command in the earth frame, J^-T(eta) tau_cmd at the sample (the paper's input)"),
     OUT6("sigma", 210, sigma, "m/s", "rad/s", "sliding variable of eq. (9) at the last sample"),
     OUT6("integral", 220, integral, "m/s2", "rad/s2",
          "integral state: Lambda of eqs. (12)/(39), or the integral of e for the PID (m.s, rad.s)"),
@@ -175,9 +177,21 @@ int model_exit_initialization(ModelData *m, char *msg, size_t n) {
         LAW_OK)
         return 1;
     memset(m->tau_cmd, 0, sizeof m->tau_cmd);
+    memset(m->tau_eta_cmd, 0, sizeof m->tau_eta_cmd);
     copy_diagnostics(m);
     m->samples = 0;
     return 0;
+}
+
+/* tau_eta = J^-T tau (laws_sample has checked the pitch already) */
+static void earth_wrench(const double eta[6], const double tau[6], double tau_eta[6]) {
+    double j_inv[6][6];
+    vehicle_jacobian_inv(eta, j_inv);
+    for (int i = 0; i < 6; i++) {
+        double acc = 0.0;
+        for (int k = 0; k < 6; k++) acc += j_inv[k][i] * tau[k];
+        tau_eta[i] = acc;
+    }
 }
 
 int model_do_step(ModelData *m, double t, double h, char *msg, size_t n) {
@@ -193,6 +207,7 @@ int model_do_step(ModelData *m, double t, double h, char *msg, size_t n) {
                         msg, n) != LAW_OK)
             return 1;
         memcpy(m->tau_cmd, tau, sizeof tau);
+        earth_wrench(m->eta, tau, m->tau_eta_cmd);
         m->samples++;
     }
     copy_diagnostics(m);
