@@ -116,6 +116,105 @@ def _cmd_reference(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Progress:
+    """A one-line progress bar on stderr for campaigns of several runs."""
+
+    def __init__(self, total: int) -> None:
+        self.total, self.done, self.started = total, 0, time.perf_counter()
+
+    def step(self, label: str) -> None:
+        self.done += 1
+        width = 24
+        filled = round(width * self.done / self.total)
+        bar = "#" * filled + "-" * (width - filled)
+        elapsed = time.perf_counter() - self.started
+        end = "\n" if self.done == self.total else ""
+        print(f"\r[{bar}] {self.done}/{self.total} {label:<28} {elapsed:6.1f} s", end=end,
+              file=sys.stderr, flush=True)
+
+
+def _scenario(name: str):
+    from cosim.scenario import load_scenario
+
+    return load_scenario(name)
+
+
+def _run_many(pairs: list[tuple], progress: _Progress) -> dict[str, dict[str, object]]:
+    from cosim.runner import run_law
+
+    results: dict[str, dict[str, object]] = {}
+    for scenario, law in pairs:
+        results.setdefault(scenario.name, {})[law] = run_law(scenario, law)
+        progress.step(f"{scenario.name} {law}")
+    return results
+
+
+def _print_tables(results) -> None:
+    from cosim.report import table2_markdown, table3_markdown
+
+    print("RMSE (43), ours (paper's Table 2):\n")
+    print(table2_markdown(results))
+    print("\nINT (44), ours (paper's Table 3):\n")
+    print(table3_markdown(results))
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    import io
+
+    from cosim.files import write_bytes_atomic
+    from cosim.report import metrics, scenario_figure, write_metrics_json, write_run_csv
+    from cosim.tables import metrics_table
+
+    s = _scenario(args.scenario)
+    law = args.law or s.law
+    run = _run_many([(s, law)], _Progress(1))[s.name][law]
+    print(metrics_table({law: metrics(run)}))
+    out = args.out or Path("out") / s.name
+    out.mkdir(parents=True, exist_ok=True)
+    stem = out / f"{s.name}_{law}"
+    write_run_csv(stem.with_suffix(".csv"), run)
+    write_metrics_json(stem.with_suffix(".json"), run)
+    written = [stem.with_suffix(".csv"), stem.with_suffix(".json")]
+    if args.plot:
+        buf = io.BytesIO()
+        scenario_figure({law: run}, f"{s.name}: {law}").savefig(buf, format="png", dpi=120)
+        write_bytes_atomic(stem.with_suffix(".png"), buf.getvalue())
+        written.append(stem.with_suffix(".png"))
+    for p in written:
+        print(f"wrote {p}")
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from cosim.report import write_report
+    from satsta.laws import LAW_NAMES
+
+    s = _scenario(args.scenario)
+    results = _run_many([(s, law) for law in LAW_NAMES], _Progress(len(LAW_NAMES)))
+    _print_tables(results)
+    out = args.out or Path("out") / s.name
+    paths = write_report(out, results)
+    print(f"\nwrote {len(paths)} files to {out} (see {out / 'index.md'})")
+    return 0
+
+
+def _cmd_paper(args: argparse.Namespace) -> int:
+    from cosim.report import write_report
+    from cosim.scenario import scenario_names
+    from satsta.laws import LAW_NAMES
+
+    scenarios = [_scenario(n) for n in scenario_names()]
+    pairs = [(s, law) for s in scenarios for law in LAW_NAMES]
+    started = time.perf_counter()
+    results = _run_many(pairs, _Progress(len(pairs)))
+    elapsed = time.perf_counter() - started
+    _print_tables(results)
+    paths = write_report(args.out, results)
+    print(f"\n{len(pairs)} runs in {elapsed:.1f} s; wrote {len(paths)} files to {args.out} "
+          f"(see {args.out / 'index.md'})")
+    return 0
+
+
 def _cmd_fmu_build(args: argparse.Namespace) -> int:
     from cosim.fmu_files import copy_fmus
 
@@ -191,6 +290,31 @@ def build_parser() -> argparse.ArgumentParser:
     ref.add_argument("--out", type=Path, default=None, help="directory for the table")
     ref.set_defaults(func=_cmd_reference)
 
+    run = sub.add_parser("run", help="co-simulate one scenario with one law",
+                         description="Run a scenario (a shipped name or a TOML path) with the "
+                         "plant and controller FMUs; write the run's CSV and metrics.")
+    run.add_argument("scenario", metavar="SCENARIO", help="shipped name or path to a .toml file")
+    run.add_argument("--law", choices=("sat-sta", "sta", "asta", "pid"), default=None,
+                     help="control law (default: the scenario's)")
+    run.add_argument("--out", type=Path, default=None, help="output directory "
+                     "(default out/SCENARIO)")
+    run.add_argument("--plot", action="store_true", help="also write a figure")
+    run.set_defaults(func=_cmd_run)
+
+    compare = sub.add_parser("compare", help="co-simulate one scenario with all four laws",
+                             description="Run all four laws on a scenario; print the tables "
+                             "and write the report (tables, figure, CSVs).")
+    compare.add_argument("scenario", metavar="SCENARIO")
+    compare.add_argument("--out", type=Path, default=None, help="output directory")
+    compare.set_defaults(func=_cmd_compare)
+
+    paper = sub.add_parser("paper", help="reproduce Tables 2 and 3 and the figures",
+                           description="All shipped scenarios x four laws: Tables 2 and 3 "
+                           "beside the paper's values, one figure per scenario, every run.")
+    paper.add_argument("--out", type=Path, default=Path("out/paper"),
+                       help="output directory (default out/paper)")
+    paper.set_defaults(func=_cmd_paper)
+
     gains = sub.add_parser("gains", help="check or design gains",
                            description="Gain conditions (29) and Levant's; the design procedure.")
     gsub = gains.add_subparsers(dest="gains_command", required=True, metavar="ACTION")
@@ -236,15 +360,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     from cosim.fmu_files import FmuNotFoundError
+    from cosim.master import CosimError
+    from cosim.scenario import ScenarioError
     from satsta.design import DesignError
     from satsta.laws import GainError
     from satsta.vehicle import VehicleError
 
     try:
         return args.func(args)
-    except (UserError, VehicleError, GainError, DesignError, FmuNotFoundError, OSError) as exc:
+    except (UserError, VehicleError, GainError, DesignError, FmuNotFoundError, ScenarioError,
+            OSError) as exc:
         print(f"satsta: error: {exc}", file=sys.stderr)
         return 2
+    except CosimError as exc:
+        print(f"satsta: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("satsta: interrupted", file=sys.stderr)
         return 130

@@ -19,6 +19,7 @@ import numpy as np
 from cosim.fmu_files import fmu_path
 from cosim.fmu_params import controller_parameters, vehicle_parameters
 from cosim.master import Connection, CosimResult, Cosimulation, FmuBlock, PythonBlock
+from cosim.report import RunResult
 from cosim.scenario import Scenario
 from satsta.design import design_gains, load_design
 
@@ -91,3 +92,32 @@ def build_system(
 def run_scenario(s: Scenario, law: str | None = None, **kwargs) -> CosimResult:
     """Run scenario ``s`` with ``law``; keyword arguments go to :func:`build_system`."""
     return build_system(s, law, **kwargs).run(s.duration)
+
+
+#: Signals recorded by :func:`run_law` beyond the pose, reference and command.
+EXTRA_SIGNALS = (
+    [f"plant.tau[{i}]" for i in DOF6] + [f"plant.nu[{i}]" for i in DOF6]
+    + [f"ref.w_ext[{i}]" for i in DOF6] + [f"ctrl.sigma[{i}]" for i in DOF6]
+    + [f"ctrl.integral[{i}]" for i in DOF6] + [f"ctrl.tau_cmd[{i}]" for i in DOF6]
+    + ["plant.payload_load"]
+)
+_MAIN = ([f"plant.eta[{i}]" for i in DOF6] + [f"ref.eta_d[{i}]" for i in DOF6]
+         + [f"ctrl.tau_eta_cmd[{i}]" for i in DOF6])
+
+
+def run_law(s: Scenario, law: str, **kwargs) -> RunResult:
+    """Run scenario ``s`` with ``law`` and return it as a report :class:`RunResult`.
+
+    The recorded command is the earth-frame wrench J⁻ᵀτ at each sample, the input
+    the paper plots and integrates in INT (44).
+    """
+    result = build_system(s, law, record=_MAIN + EXTRA_SIGNALS, **kwargs).run(s.duration)
+    return RunResult(
+        scenario=s.name,
+        law=law,
+        t=result.t,
+        eta=result.block("plant.eta"),
+        eta_d=result.block("ref.eta_d"),
+        tau_cmd=result.block("ctrl.tau_eta_cmd"),
+        extra={name: result[name] for name in EXTRA_SIGNALS},
+    )
