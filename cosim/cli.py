@@ -139,12 +139,13 @@ def _scenario(name: str):
     return load_scenario(name)
 
 
-def _run_many(pairs: list[tuple], progress: _Progress) -> dict[str, dict[str, object]]:
+def _run_many(pairs: list[tuple], progress: _Progress,
+              estimator: str | None = None) -> dict[str, dict[str, object]]:
     from cosim.runner import run_law
 
     results: dict[str, dict[str, object]] = {}
     for scenario, law in pairs:
-        results.setdefault(scenario.name, {})[law] = run_law(scenario, law)
+        results.setdefault(scenario.name, {})[law] = run_law(scenario, law, estimator=estimator)
         progress.step(f"{scenario.name} {law}")
     return results
 
@@ -167,7 +168,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     s = _scenario(args.scenario)
     law = args.law or s.law
-    run = _run_many([(s, law)], _Progress(1))[s.name][law]
+    run = _run_many([(s, law)], _Progress(1), args.estimator)[s.name][law]
     print(metrics_table({law: metrics(run)}))
     out = args.out or Path("out") / s.name
     out.mkdir(parents=True, exist_ok=True)
@@ -190,7 +191,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from satsta.laws import LAW_NAMES
 
     s = _scenario(args.scenario)
-    results = _run_many([(s, law) for law in LAW_NAMES], _Progress(len(LAW_NAMES)))
+    results = _run_many([(s, law) for law in LAW_NAMES], _Progress(len(LAW_NAMES)),
+                        args.estimator)
     _print_tables(results)
     out = args.out or Path("out") / s.name
     paths = write_report(out, results)
@@ -206,7 +208,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     scenarios = [_scenario(n) for n in scenario_names()]
     pairs = [(s, law) for s in scenarios for law in LAW_NAMES]
     started = time.perf_counter()
-    results = _run_many(pairs, _Progress(len(pairs)))
+    results = _run_many(pairs, _Progress(len(pairs)), args.estimator)
     elapsed = time.perf_counter() - started
     _print_tables(results)
     paths = write_report(args.out, results)
@@ -299,6 +301,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, default=None, help="output directory "
                      "(default out/SCENARIO)")
     run.add_argument("--plot", action="store_true", help="also write a figure")
+    run.add_argument("--estimator", choices=("none", "ekf"), default=None,
+                     help="feed the controller the EKF's estimates (default: the scenario's)")
     run.set_defaults(func=_cmd_run)
 
     compare = sub.add_parser("compare", help="co-simulate one scenario with all four laws",
@@ -306,6 +310,8 @@ def build_parser() -> argparse.ArgumentParser:
                              "and write the report (tables, figure, CSVs).")
     compare.add_argument("scenario", metavar="SCENARIO")
     compare.add_argument("--out", type=Path, default=None, help="output directory")
+    compare.add_argument("--estimator", choices=("none", "ekf"), default=None,
+                     help="feed the controller the EKF's estimates (default: the scenario's)")
     compare.set_defaults(func=_cmd_compare)
 
     paper = sub.add_parser("paper", help="reproduce Tables 2 and 3 and the figures",
@@ -313,6 +319,8 @@ def build_parser() -> argparse.ArgumentParser:
                            "beside the paper's values, one figure per scenario, every run.")
     paper.add_argument("--out", type=Path, default=Path("out/paper"),
                        help="output directory (default out/paper)")
+    paper.add_argument("--estimator", choices=("none", "ekf"), default=None,
+                     help="feed the controller the EKF's estimates (default: the scenario's)")
     paper.set_defaults(func=_cmd_paper)
 
     gains = sub.add_parser("gains", help="check or design gains",

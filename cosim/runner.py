@@ -13,12 +13,14 @@ The FMUs are any with the documented interface: pass ``plant_fmu`` or
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from cosim.fmu_files import fmu_path
 from cosim.fmu_params import controller_parameters, vehicle_parameters
 from cosim.master import Connection, CosimResult, Cosimulation, FmuBlock, PythonBlock
+from cosim.navigation import NAV_OUT, SIGNALS_IN, navigation_block
 from cosim.report import RunResult
 from cosim.scenario import Scenario
 from satsta.design import design_gains, load_design
@@ -62,9 +64,21 @@ def build_system(
     controller_fmu: Path | None = None,
     communication_step: float | None = None,
     record: list[str] | None = None,
+    estimator: str | None = None,
 ) -> Cosimulation:
-    """The co-simulation of scenario ``s`` with ``law`` (default: the scenario's)."""
+    """The co-simulation of scenario ``s`` with ``law`` (default: the scenario's).
+
+    ``estimator="ekf"`` (default: the scenario's) puts the sensors and the EKF
+    between plant and controller (:mod:`cosim.navigation`): the controller then
+    sees η̂, η̂̇ instead of the truth.
+    """
     law = law or s.law
+    estimator = estimator or s.estimator
+    if estimator not in ("none", "ekf"):
+        raise ValueError(f"estimator: expected 'none' or 'ekf', got {estimator!r}")
+    if estimator == "ekf" and (s.mask[0] or s.mask[1]):
+        raise ValueError(f"{s.name}: x and y are not observable by the estimator; "
+                         "leave them uncontrolled")
     gains = scenario_gains(s)
     h = communication_step or s.communication_step
     traj = s.trajectory
@@ -76,16 +90,23 @@ def build_system(
 
     ctrl_params = vehicle_parameters(s.controller_vehicle) | controller_parameters(
         law, gains[law], s.mask, s.period)
-    blocks = [
-        PythonBlock("ref", h, REF_OUT + W_OUT, reference),
+    blocks = [PythonBlock("ref", h, REF_OUT + W_OUT, reference)]
+    conns = [Connection(f"ref.{n}", f"ctrl.{n}") for n in REF_OUT]
+    if estimator == "ekf":
+        blocks.append(navigation_block(s.sensors, s.estimator_tuning, s.seed,
+                                       s.plant_vehicle.gravity))
+        conns += [Connection(f"plant.{n}", f"nav.{n}") for n in SIGNALS_IN]
+        conns += [Connection(f"nav.{n.replace('eta', 'eta_hat', 1)}", f"ctrl.{n}")
+                  for n in CTRL_IN]
+    else:
+        conns += [Connection(f"plant.{n}", f"ctrl.{n}") for n in CTRL_IN]
+    blocks += [
         FmuBlock("ctrl", controller_fmu or fmu_path("AUVController"), s.period, ctrl_params,
                  held_outputs=True),
         FmuBlock("plant", plant_fmu or fmu_path("AUVPlant"), h, plant_parameters(s)),
     ]
-    conns = ([Connection(f"ref.{n}", f"ctrl.{n}") for n in REF_OUT]
-             + [Connection(f"plant.{n}", f"ctrl.{n}") for n in CTRL_IN]
-             + [Connection(f"ctrl.{n}", f"plant.{n}") for n in TAU]
-             + [Connection(f"ref.{n}", f"plant.{n}") for n in W_OUT])
+    conns += ([Connection(f"ctrl.{n}", f"plant.{n}") for n in TAU]
+              + [Connection(f"ref.{n}", f"plant.{n}") for n in W_OUT])
     return Cosimulation(blocks, conns, record=record)
 
 
@@ -105,13 +126,16 @@ _MAIN = ([f"plant.eta[{i}]" for i in DOF6] + [f"ref.eta_d[{i}]" for i in DOF6]
          + [f"ctrl.tau_eta_cmd[{i}]" for i in DOF6])
 
 
-def run_law(s: Scenario, law: str, **kwargs) -> RunResult:
+def run_law(s: Scenario, law: str, **kwargs: Any) -> RunResult:
     """Run scenario ``s`` with ``law`` and return it as a report :class:`RunResult`.
 
     The recorded command is the earth-frame wrench J⁻ᵀτ at each sample, the input
     the paper plots and integrates in INT (44).
     """
-    result = build_system(s, law, record=_MAIN + EXTRA_SIGNALS, **kwargs).run(s.duration)
+    record = _MAIN + EXTRA_SIGNALS
+    if (kwargs.get("estimator") or s.estimator) == "ekf":
+        record = record + [f"nav.{n}" for n in NAV_OUT]
+    result = build_system(s, law, record=record, **kwargs).run(s.duration)
     return RunResult(
         scenario=s.name,
         law=law,
@@ -119,5 +143,5 @@ def run_law(s: Scenario, law: str, **kwargs) -> RunResult:
         eta=result.block("plant.eta"),
         eta_d=result.block("ref.eta_d"),
         tau_cmd=result.block("ctrl.tau_eta_cmd"),
-        extra={name: result[name] for name in EXTRA_SIGNALS},
+        extra={name: result[name] for name in record[len(_MAIN):]},
     )

@@ -72,6 +72,10 @@ class Scenario:
     payload: Payload | None = None
     pushes: tuple[Push, ...] = ()
     eta0: np.ndarray | None = None
+    estimator: str = "none"
+    seed: int = 0
+    sensors: dict[str, Any] | None = None
+    estimator_tuning: dict[str, Any] | None = None
 
     def disturbance(self, t: float) -> np.ndarray:
         """The body wrench of the pushes at time t."""
@@ -311,6 +315,26 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             raise ScenarioError(f"{path}: {exc}") from None
         pl.done()
 
+    estimator = r.string("estimator", "none", choices=("none", "ekf"))
+    seed = r.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise r.fail("seed", "a non-negative integer", seed)
+    sensors = r.get("sensors")
+    tuning = r.get("estimator_tuning")
+    for key, table in (("sensors", sensors), ("estimator_tuning", tuning)):
+        if table is not None and not isinstance(table, dict):
+            raise r.fail(key, "a table", table)
+    if estimator == "ekf" or sensors is not None:
+        from cosim.navigation import check_navigation
+
+        try:
+            check_navigation(sensors, tuning, plant_vehicle.gravity)
+        except ValueError as exc:
+            raise ScenarioError(f"{path}: {exc}") from None
+        if estimator == "ekf" and (mask[0] or mask[1]):
+            raise ScenarioError(f"{path}: key 'controller.mask': x and y are not observable "
+                                "from the sensors the estimator uses; leave them uncontrolled")
+
     pushes = []
     for d in r.tables("disturbance"):
         pushes.append(Push(
@@ -326,5 +350,5 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         plant_vehicle=plant_vehicle, controller_vehicle=controller_vehicle, law=law,
         gains=gains, mask=mask, period=period, trajectory=trajectory, plant_step=plant_step,
         communication_step=comm, current=current, payload=payload, pushes=tuple(pushes),
-        eta0=eta0,
+        eta0=eta0, estimator=estimator, seed=seed, sensors=sensors, estimator_tuning=tuning,
     )
