@@ -8,7 +8,8 @@ The inputs, per DOF (TOML files in ``satsta/presets/gains/``, named like the veh
 * ``k3`` — the leakage of eq. (12), 1/s;
 * ``margin`` — relative margin on the strict bounds of (29);
 * ``pid_bandwidth`` — ω of the PID's triple closed-loop pole, rad/s;
-* ``asta_rate`` — the adaptive STA's adaptation rate, as a fraction of k1 per second.
+* ``asta_rate`` — the adaptive STA's adaptation rate, as a fraction of k1 per second;
+* ``asta_mu`` — its boundary layer μ of |σ| (m/s, rad/s): k1 grows while |σ| > μ.
 
 Procedure:
 
@@ -17,8 +18,7 @@ Procedure:
    both hold; the STA uses the same K1, K2 (as the paper does).
 2. Adaptive STA: k1 starts at the designed K1 and adapts at ``asta_rate``·K1 per
    second (ω √(ζ/2) with ζ = 2, and η̄ the same rate); ε = 0.1 √L, and β makes
-   eq. (41) give the designed K2 at the start; k1_min = K1/10; the boundary
-   layer μ of |σ| is 5 % of w_max/γ.
+   eq. (41) give the designed K2 at the start; k1_min = K1/10; μ = ``asta_mu``.
 3. PID: the loop M̂ s³ + Kd s² + Kp s + Ki of eq. (42) on the decoupled axis with
    the hover inertia m̂ (the diagonal of M̂) gets a triple pole at −ω:
    Kd = 3ωm̂, Kp = 3ω²m̂, Ki = ω³m̂.
@@ -38,7 +38,7 @@ from satsta.laws import AstaGains, PidGains, SatStaGains, StaGains
 from satsta.vehicle import PRESET_DIR, Vehicle
 
 GAINS_DIR = PRESET_DIR / "gains"
-_KEYS = ("gamma", "w_max", "w_dot_max", "k3", "pid_bandwidth", "asta_rate")
+_KEYS = ("gamma", "w_max", "w_dot_max", "k3", "pid_bandwidth", "asta_rate", "asta_mu")
 
 
 class DesignError(ValueError):
@@ -55,6 +55,7 @@ class DesignInputs:
     k3: np.ndarray
     pid_bandwidth: np.ndarray
     asta_rate: np.ndarray
+    asta_mu: np.ndarray
     margin: float = 0.1
 
 
@@ -100,7 +101,7 @@ def design_gains(vehicle: Vehicle, inputs: DesignInputs) -> dict[str, Any]:
             zeta=np.full(6, 2.0),
             epsilon=epsilon,
             beta=np.maximum(k2 - 2.0 * epsilon * k1 - 4.0 * epsilon**2, 1e-3),
-            mu=0.05 * inputs.w_max / inputs.gamma,
+            mu=inputs.asta_mu,
             k1_min=0.1 * k1,
             eta_bar=rate,
             k1_init=k1,
