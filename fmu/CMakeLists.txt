@@ -58,5 +58,9 @@ function(add_fmu ID)
 endfunction()
 
 add_fmu(AUVController
-  SOURCES vehicle/vehicle.c controller/laws.c controller/controller_fmu.c
+  SOURCES vehicle/vehicle.c controller/laws.c shared/vehicle_vars.c controller/controller_fmu.c
   HEADERS vehicle/vehicle.h controller/laws.h shared/defaults.h shared/vehicle_vars.h)
+
+add_fmu(AUVPlant
+  SOURCES vehicle/vehicle.c plant/plant.c shared/vehicle_vars.c plant/plant_fmu.c
+  HEADERS vehicle/vehicle.h plant/plant.h shared/defaults.h shared/vehicle_vars.h)

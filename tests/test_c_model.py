@@ -4,9 +4,11 @@ The C sources are compiled with the project's strict flags into a shared library
 in a temporary directory and called through ctypes. The Python package
 ``satsta`` is the oracle: every check feeds the same inputs to both sides.
 
-Tolerances: model matrices, allocation and law outputs agree to 1e-12 relative to
-the largest entry (floor 1); the plant's RK4 trajectory over 60 s agrees to 1e-9
-relative to each state component's largest magnitude. The differences are
+Tolerances: model matrices, allocation, law outputs, the water-current form of
+eq. (1), the payload wrench and the ideal sensor signals agree to 1e-12 relative
+to the largest entry (floor 1); the plant's RK4 trajectory over 60 s (calm, and
+with a current and a payload) agrees to 1e-9 relative to each state component's
+largest magnitude. The differences are
 rounding only (numpy uses BLAS/LAPACK with another summation order and FMA).
 
 Run with ``-s`` to see the measured agreement figures and the C timings.
@@ -44,8 +46,16 @@ from satsta.kinematics import (
     rotation,
 )
 from satsta.laws import LAW_NAMES, Controller, GainError
+from satsta.plant import (
+    Environment,
+    Payload,
+    ideal_sensors,
+    payload_load,
+    payload_wrench,
+    plant_derivative,
+)
 from satsta.reference import rk4_step, simulate_reference
-from satsta.thrusters import allocate, applied_wrench, thruster_rate
+from satsta.thrusters import allocate, applied_wrench, thruster_rate, time_constants
 from satsta.trajectory import Segment, Trajectory
 from satsta.vehicle import Thruster, Vehicle, VehicleError, load_vehicle
 
@@ -88,6 +98,48 @@ size_t th_sizeof_controller(void) { return sizeof(LawController); }
 size_t th_sizeof_plant(void) { return sizeof(Plant); }
 size_t th_sizeof_terms(void) { return sizeof(VehicleEarthTerms); }
 size_t th_sizeof_gains(void) { return sizeof(LawGains); }
+size_t th_sizeof_env(void) { return sizeof(PlantEnv); }
+size_t th_sizeof_payload(void) { return sizeof(PlantPayload); }
+
+/* p: mass, volume, rope_length, floor_depth, attach (3), transition, water_density, gravity */
+static void payload_set(PlantPayload *out, const double *p)
+{
+    out->mass = p[0];
+    out->volume = p[1];
+    out->rope_length = p[2];
+    out->floor_depth = p[3];
+    out->attach[0] = p[4];
+    out->attach[1] = p[5];
+    out->attach[2] = p[6];
+    out->transition = p[7];
+    out->water_density = p[8];
+    out->gravity = p[9];
+}
+
+void th_payload_set(PlantPayload *out, const double *p) { payload_set(out, p); }
+
+/* payload may be NULL: no payload */
+void th_env_set(PlantEnv *env, const double *current, const double *payload)
+{
+    memset(env, 0, sizeof *env);
+    memcpy(env->current, current, sizeof env->current);
+    env->has_payload = payload != NULL;
+    if (payload != NULL) {
+        payload_set(&env->payload, payload);
+    }
+}
+
+/* depth, specific_force (3), angular_rate (3), magnetic_field (3) */
+void th_sensors(const VehicleModel *v, const double *eta, const double *nu, const double *nu_dot,
+                const double *pos, const double *field, double *out)
+{
+    PlantSensors s;
+    plant_ideal_sensors(v, eta, nu, nu_dot, pos, field, &s);
+    out[0] = s.depth;
+    memcpy(out + 1, s.specific_force, sizeof s.specific_force);
+    memcpy(out + 4, s.angular_rate, sizeof s.angular_rate);
+    memcpy(out + 7, s.magnetic_field, sizeof s.magnetic_field);
+}
 
 void th_params_set(VehicleParams *p, const double *s, int n_thr, const double *thr,
                    const int *actuated)
@@ -147,6 +199,11 @@ void th_model_get(const VehicleModel *v, double *m, double *m_inv, double *b, do
     }
 }
 
+void th_model_get_m_rb(const VehicleModel *v, double *m_rb)
+{
+    memcpy(m_rb, v->M_RB, sizeof v->M_RB);
+}
+
 void th_laws_get(const LawController *c, double *integral, double *k1, double *sigma)
 {
     memcpy(integral, c->integral, sizeof c->integral);
@@ -173,7 +230,7 @@ double th_bench_rk4(const VehicleModel *v, double *x, const double *f_cmd, const
     double t0 = now();
     long k;
     for (k = 0; k < n; ++k) {
-        if (plant_rk4_step(v, x, f_cmd, w, dt, x) != PLANT_OK) {
+        if (plant_rk4_step(v, x, f_cmd, w, NULL, dt, x) != PLANT_OK) {
             return -1.0;
         }
     }
@@ -217,9 +274,15 @@ SIGNATURES = {
     "th_sizeof_plant": (_Z, []),
     "th_sizeof_terms": (_Z, []),
     "th_sizeof_gains": (_Z, []),
+    "th_sizeof_env": (_Z, []),
+    "th_sizeof_payload": (_Z, []),
+    "th_payload_set": (None, [_V, _D]),
+    "th_env_set": (None, [_V, _D, _D]),
+    "th_sensors": (None, [_V, _D, _D, _D, _D, _D, _D]),
     "th_params_set": (None, [_V, _D, _INT, _D, _I]),
     "th_params_set_name": (None, [_V, _INT, _S]),
     "th_model_get": (None, [_V, _D, _D, _D, _D]),
+    "th_model_get_m_rb": (None, [_V, _D]),
     "th_laws_get": (None, [_V, _D, _D, _D]),
     "th_plant_get": (None, [_V, _D]),
     "th_bench_rk4": (_F, [_V, _D, _D, _D, _F, _L]),
@@ -237,7 +300,7 @@ SIGNATURES = {
     "vehicle_coriolis": (None, [_V, _D, _D]),
     "vehicle_damping": (None, [_V, _D, _D]),
     "vehicle_restoring": (None, [_V, _D, _D]),
-    "vehicle_body_acceleration": (None, [_V, _D, _D, _D, _D, _D]),
+    "vehicle_body_acceleration": (None, [_V, _D, _D, _D, _D, _D, _D]),
     "vehicle_earth_terms": (_INT, [_V, _D, _D, _D]),
     "vehicle_allocate": (_INT, [_V, _D, _INT, _D]),
     "vehicle_thruster_rate": (None, [_V, _D, _D, _D]),
@@ -251,9 +314,13 @@ SIGNATURES = {
     "laws_sample": (_INT, [_V, _D, _D, _D, _D, _D, _D, _S, _Z]),
     "plant_init": (_INT, [_V, _V, _S, _Z]),
     "plant_set_state": (_INT, [_V, _D, _D, _D, _S, _Z]),
-    "plant_rk4_step": (_INT, [_V, _D, _D, _D, _F, _D]),
+    "plant_rk4_step": (_INT, [_V, _D, _D, _D, _V, _F, _D]),
     "plant_substeps": (_INT, [_F, _F, ctypes.POINTER(_L), _D]),
-    "plant_advance": (_INT, [_V, _D, _D, _F, _F, _S, _Z]),
+    "plant_derivative": (_INT, [_V, _D, _D, _D, _V, _D]),
+    "plant_payload_load": (_F, [_V, _D]),
+    "plant_payload_wrench": (None, [_V, _D, _D]),
+    "plant_payload_wet_weight": (_F, [_V]),
+    "plant_advance": (_INT, [_V, _D, _D, _V, _F, _F, _S, _Z]),
 }
 
 
@@ -467,14 +534,17 @@ def _random_states(rng, count, theta_max=1.3):
 
 
 def test_constant_matrices(lib, vehicles):
-    """M, M⁻¹ (eq. 1), B and its pseudo-inverse, for both presets and the variants."""
+    """M_RB, M, M⁻¹ (eq. 1), B and its pseudo-inverse, for both presets and the variants."""
     worst = {}
     for name, v in vehicles.items():
         model = c_model(lib, v)
         n = len(v.thrusters)
         m, m_inv, b, b_pinv = np.zeros(36), np.zeros(36), np.zeros(6 * n), np.zeros(6 * n)
         lib.th_model_get(model, dp(m), dp(m_inv), dp(b), dp(b_pinv))
+        m_rb = np.zeros(36)
+        lib.th_model_get_m_rb(model, dp(m_rb))
         errs = {
+            "M_RB": rel_err(m_rb.reshape(6, 6), v.M_RB),
             "M": rel_err(m.reshape(6, 6), v.M),
             "M_inv": rel_err(m_inv.reshape(6, 6), v.M_inv),
             "B": rel_err(b.reshape(6, n), v.B),
@@ -531,8 +601,8 @@ def test_body_dynamics_and_earth_frame_terms(lib, vehicles):
             lib.vehicle_coriolis(model, dp(n), dp(c))
             lib.vehicle_damping(model, dp(n), dp(d))
             lib.vehicle_restoring(model, dp(e), dp(g))
-            lib.vehicle_body_acceleration(model, dp(e), dp(n), dp(tau), dp(w), dp(nd))
-            lib.vehicle_body_acceleration(model, dp(e), dp(n), dp(tau), None, dp(nd0))
+            lib.vehicle_body_acceleration(model, dp(e), dp(n), dp(tau), dp(w), None, dp(nd))
+            lib.vehicle_body_acceleration(model, dp(e), dp(n), dp(tau), None, None, dp(nd0))
             worst["C"] = max(worst["C"], rel_err(c.reshape(6, 6), coriolis(v, n)))
             worst["D"] = max(worst["D"], rel_err(d.reshape(6, 6), damping(v, n)))
             worst["g"] = max(worst["g"], rel_err(g, restoring(v, e)))
@@ -743,7 +813,7 @@ def test_pitch_singularity_is_an_error_not_nan(lib, leonard, gains, theta):
     # the plant: error, state untouched
     pl = c_plant(lib, leonard, np.concatenate([eta, nu, np.zeros(6)]))
     x0 = plant_x(lib, pl, 18)
-    rc = lib.plant_advance(pl, dp(vec(np.zeros(6))), dp(z), PERIOD, DT, msg.buf, 512)
+    rc = lib.plant_advance(pl, dp(vec(np.zeros(6))), dp(z), None, PERIOD, DT, msg.buf, 512)
     assert rc == 2 and "theta" in str(msg)
     np.testing.assert_array_equal(plant_x(lib, pl, 18), x0, strict=True)
     # A Python simulation raises too.
@@ -758,7 +828,7 @@ def test_plant_reaching_the_singularity_stops_without_nan(lib, leonard):
     x0[10] = 2.0  # q, rad/s: crosses the margin within the first 1 ms step
     pl = c_plant(lib, leonard, x0)
     msg = Msg()
-    rc = lib.plant_advance(pl, dp(vec(np.zeros(6))), dp(vec(np.zeros(6))), PERIOD, DT,
+    rc = lib.plant_advance(pl, dp(vec(np.zeros(6))), dp(vec(np.zeros(6))), None, PERIOD, DT,
                            msg.buf, 512)
     assert rc == 2 and "theta" in str(msg)
     x = plant_x(lib, pl, 18)
@@ -773,13 +843,13 @@ def test_plant_rejects_bad_inputs(lib, leonard):
     msg = Msg()
     z = vec(np.zeros(6))
     bad_f = vec([0, 0, math.nan, 0, 0, 0])
-    assert lib.plant_advance(pl, dp(bad_f), dp(z), PERIOD, DT, msg.buf, 512) == 3
+    assert lib.plant_advance(pl, dp(bad_f), dp(z), None, PERIOD, DT, msg.buf, 512) == 3
     assert str(msg).startswith("f_cmd[2]:")
-    assert lib.plant_advance(pl, dp(z), dp(vec([0, 0, 0, 0, math.inf, 0])), PERIOD, DT,
+    assert lib.plant_advance(pl, dp(z), dp(vec([0, 0, 0, 0, math.inf, 0])), None, PERIOD, DT,
                              msg.buf, 512) == 3
     assert str(msg).startswith("w[4]:")
     for h_comm, h in [(PERIOD, 0.0), (PERIOD, -DT), (-PERIOD, DT), (math.nan, DT), (1.0, 1e-12)]:
-        assert lib.plant_advance(pl, dp(z), dp(z), h_comm, h, msg.buf, 512) == 3
+        assert lib.plant_advance(pl, dp(z), dp(z), None, h_comm, h, msg.buf, 512) == 3
         assert str(msg).startswith("step:")
     np.testing.assert_array_equal(plant_x(lib, pl, 18), np.zeros(18))
 
@@ -956,7 +1026,8 @@ def test_structs_save_and_restore_by_copy(lib, leonard, gains, reference_run):
             assert lib.laws_sample(ctrl, *map(dp, args), dp(tau), m.buf, 512) == 0
             taus.append(tau)
             assert lib.plant_advance(pl, dp(vec(allocate(leonard, tau))),
-                                     dp(vec(reference_run["w"][i])), PERIOD, DT, m.buf, 512) == 0
+                                     dp(vec(reference_run["w"][i])), None, PERIOD, DT,
+                                     m.buf, 512) == 0
             states.append(plant_x(lib, pl, 18))
         return np.array(taus), np.array(states)
 
@@ -1003,7 +1074,7 @@ def test_plant_trajectory_matches_rk4_step(lib, leonard, reference_run):
         lib.vehicle_allocate(model, dp(vec(res.tau_cmd[j])), 0, dp(f_c))
         worst_alloc = max(worst_alloc, rel_err(f_c, f_cmd))
         w = vec(reference_run["w"][j])
-        rc = lib.plant_advance(pl, dp(vec(f_cmd)), dp(w), PERIOD, DT, msg.buf, 512)
+        rc = lib.plant_advance(pl, dp(vec(f_cmd)), dp(w), None, PERIOD, DT, msg.buf, 512)
         assert rc == 0, str(msg)
         worst = np.maximum(worst, np.abs(plant_x(lib, pl, 18) - x_ref[j + 1]) / scale)
     print(f"\nplant over {res.t[-1]:.0f} s ({len(res.t) - 1} x plant_advance of {N_SUB} RK4 "
@@ -1027,7 +1098,8 @@ def test_plant_with_instantaneous_thrusters(lib, vehicles, gains):
     worst = 0.0
     for j in range(len(res.t) - 1):
         f_cmd = vec(allocate(v, res.tau_cmd[j]))
-        assert lib.plant_advance(pl, dp(f_cmd), dp(z), PERIOD, DT, msg.buf, 512) == 0, str(msg)
+        rc = lib.plant_advance(pl, dp(f_cmd), dp(z), None, PERIOD, DT, msg.buf, 512)
+        assert rc == 0, str(msg)
         x = plant_x(lib, pl, 18)
         ref = np.hstack([res.eta[j + 1], res.nu[j + 1], res.f[j + 1]])
         # Row j+1 records f after the next command; lagged forces and η, ν compare directly.
@@ -1073,7 +1145,7 @@ def test_partial_last_substep(lib, leonard, reference_run):
     x = rk4_step(leonard, x, f_cmd, w, h_comm - 2 * h)
     pl = c_plant(lib, leonard, x0)
     msg = Msg()
-    assert lib.plant_advance(pl, dp(vec(f_cmd)), dp(vec(w)), h_comm, h, msg.buf, 512) == 0
+    assert lib.plant_advance(pl, dp(vec(f_cmd)), dp(vec(w)), None, h_comm, h, msg.buf, 512) == 0
     err = rel_err(plant_x(lib, pl, 18), x)
     # and the whole steps alone differ from it: the partial step was taken
     x2 = rk4_step(leonard, rk4_step(leonard, x0.copy(), f_cmd, w, h), f_cmd, w, h)
@@ -1081,10 +1153,217 @@ def test_partial_last_substep(lib, leonard, reference_run):
     # one plant_rk4_step against one rk4_step
     one = np.zeros(18)
     assert lib.plant_rk4_step(c_model(lib, leonard), dp(vec(x0)), dp(vec(f_cmd)), dp(vec(w)),
-                              h, dp(one)) == 0
+                              None, h, dp(one)) == 0
     err1 = rel_err(one, rk4_step(leonard, x0, f_cmd, w, h))
     print(f"\npartial last substep, rel. error {err:.3g}; single RK4 step {err1:.3g}")
     assert err <= 1e-12 and err1 <= 1e-12
+
+
+# --------------------------------------------------------------------------- #
+# Environment: water current, payload, ideal sensors (satsta.plant)
+# --------------------------------------------------------------------------- #
+
+
+def payload_values(p: Payload) -> np.ndarray:
+    """PlantPayload's fields in th_payload_set's order."""
+    return vec([p.mass, p.volume, p.rope_length, p.floor_depth, *p.attach, p.transition,
+                p.water_density, p.gravity])
+
+
+def c_payload(lib, p: Payload):
+    buf = ctypes.create_string_buffer(lib.th_sizeof_payload())
+    lib.th_payload_set(buf, dp(payload_values(p)))
+    return buf
+
+
+def c_env(lib, env: Environment):
+    buf = ctypes.create_string_buffer(lib.th_sizeof_env())
+    payload = None if env.payload is None else dp(payload_values(env.payload))
+    lib.th_env_set(buf, dp(vec(env.current)), payload)
+    return buf
+
+
+PAYLOADS = {
+    # scenario 3 of the paper: 335 g on 60 cm, landing at 0.45 m
+    "scenario3": Payload(mass=0.335, rope_length=0.6, floor_depth=1.05, transition=0.01),
+    # off-centre, partly buoyant, a wide band, another gravity
+    "off_centre": Payload(mass=1.5, volume=4e-4, rope_length=0.5, floor_depth=1.0,
+                          attach=np.array([0.3, -0.1, 0.05]), transition=0.05,
+                          water_density=1025.0, gravity=9.80665),
+    # lighter than the water it displaces: the rope pulls up
+    "buoyant": Payload(mass=0.2, volume=5e-4, rope_length=0.3, floor_depth=0.8,
+                       attach=np.array([-0.1, 0.05, 0.0]), transition=0.02),
+}
+
+
+def test_body_acceleration_with_a_water_current(lib, vehicles):
+    """The relative-velocity form of eq. (1) with C_RB(ν), C_A(ν_r), D(ν_r) and M_A ν̇_c."""
+    rng = np.random.default_rng(21)
+    worst = 0.0
+    for v in vehicles.values():
+        model = c_model(lib, v)
+        eta, nu = _random_states(rng, 40)
+        for e, n in zip(eta, nu, strict=True):
+            e, n = vec(e), vec(n)
+            tau, w = vec(rng.normal(0, 20, 6)), vec(rng.normal(0, 5, 6))
+            for current in (rng.normal(0, 0.5, 3), [1e-13, 0, 0], [0, -0.3, 0], [0, 0, 0]):
+                current = vec(current)
+                nd, nd0 = np.zeros(6), np.zeros(6)
+                lib.vehicle_body_acceleration(model, dp(e), dp(n), dp(tau), dp(w), dp(current),
+                                              dp(nd))
+                lib.vehicle_body_acceleration(model, dp(e), dp(n), dp(tau), None, dp(current),
+                                              dp(nd0))
+                worst = max(worst, rel_err(nd, body_acceleration(v, e, n, tau, w, current)),
+                            rel_err(nd0, body_acceleration(v, e, n, tau, None, current)))
+            # a zero current is the calm path, bit for bit
+            calm, zero = np.zeros(6), np.zeros(6)
+            lib.vehicle_body_acceleration(model, dp(e), dp(n), dp(tau), dp(w), None, dp(calm))
+            lib.vehicle_body_acceleration(model, dp(e), dp(n), dp(tau), dp(w),
+                                          dp(vec(np.zeros(3))), dp(zero))
+            np.testing.assert_array_equal(zero, calm)
+    print(f"\nbody acceleration with current, max rel. error: {worst:.3g}")
+    assert worst <= 1e-12
+
+
+def test_payload_load_and_wrench(lib):
+    """payload_load (the smoothstep) and payload_wrench, across the transition band."""
+    rng = np.random.default_rng(22)
+    worst_load, worst_wrench = 0.0, 0.0
+    for name, p in PAYLOADS.items():
+        pc = c_payload(lib, p)
+        assert lib.plant_payload_wet_weight(pc) == p.wet_weight
+        landing = p.floor_depth - p.rope_length  # attachment depth where the payload lands
+        kinds = {"carried": 0, "partial": 0, "resting": 0}
+        for _ in range(400):
+            eta = vec([*rng.normal(0, 2, 2), landing + rng.uniform(-3, 2) * p.transition
+                       + rng.uniform(-0.05, 0.05), *rng.uniform(-0.6, 0.6, 3)])
+            load_c = lib.plant_payload_load(pc, dp(eta))
+            load_p = payload_load(p, eta)
+            worst_load = max(worst_load, abs(load_c - load_p))
+            kinds["carried" if load_p == 1.0 else "resting" if load_p == 0.0 else "partial"] += 1
+            out = np.zeros(6)
+            lib.plant_payload_wrench(pc, dp(eta), dp(out))
+            worst_wrench = max(worst_wrench, rel_err(out, payload_wrench(p, eta)))
+        assert min(kinds.values()) >= 40, f"{name}: {kinds}"
+    print(f"\npayload, max abs. error of the load {worst_load:.3g}, "
+          f"max rel. error of the wrench {worst_wrench:.3g}")
+    assert worst_load <= 1e-12 and worst_wrench <= 1e-12
+
+
+ENVIRONMENTS = {
+    "calm": Environment(),
+    "current": Environment(current=np.array([0.3, -0.2, 0.1])),
+    "payload": Environment(payload=PAYLOADS["off_centre"]),
+    "both": Environment(current=np.array([-0.1, 0.25, 0.0]), payload=PAYLOADS["scenario3"]),
+}
+
+
+@pytest.mark.parametrize("env_name", list(ENVIRONMENTS))
+def test_plant_derivative_with_environment(lib, vehicles, env_name):
+    """ẋ of satsta.plant.plant_derivative: payload wrench added to w, current passed through."""
+    env = ENVIRONMENTS[env_name]
+    rng = np.random.default_rng(23)
+    worst = 0.0
+    for vname in ("leonard", "asymmetric", "offset_cg", "bluerov2_heavy"):
+        v = vehicles[vname]
+        model = c_model(lib, v)
+        c_e = c_env(lib, env)
+        n_thr = len(v.thrusters)
+        tc = time_constants(v)
+        lagged = tc > 0.0
+        eta, nu = _random_states(rng, 40)
+        # depths around the payload's landing depth, so the band is crossed
+        eta[:, 2] = rng.uniform(0.3, 0.6, len(eta))
+        for e, n in zip(eta, nu, strict=True):
+            x = vec(np.concatenate([e, n, rng.normal(0, 10, n_thr)]))
+            f_cmd, w = vec(rng.normal(0, 10, n_thr)), vec(rng.normal(0, 5, 6))
+            out = np.zeros(12 + n_thr)
+            assert lib.plant_derivative(model, dp(x), dp(f_cmd), dp(w), c_e, dp(out)) == 0
+            worst = max(worst, rel_err(out, plant_derivative(v, x, f_cmd, w, lagged, tc, env)))
+            one = np.zeros(12 + n_thr)
+            assert lib.plant_rk4_step(model, dp(x), dp(f_cmd), dp(w), c_e, DT, dp(one)) == 0
+            worst = max(worst, rel_err(one, rk4_step(v, x, f_cmd, w, DT, env)))
+    print(f"\nplant derivative and one RK4 step ({env_name}), max rel. error: {worst:.3g}")
+    assert worst <= 1e-12
+
+
+def test_ideal_sensors(lib, vehicles):
+    """Depth of the port, specific force ν̇₁ + ω×ν₁ − g Rᵀe_z, angular rate, Rᵀ·earth field."""
+    rng = np.random.default_rng(24)
+    worst = 0.0
+    for v in (vehicles["leonard"], vehicles["bluerov2_heavy"]):
+        model = c_model(lib, v)
+        eta, nu = _random_states(rng, 200)
+        for e, n in zip(eta, nu, strict=True):
+            e, n = vec(e), vec(n)
+            nu_dot = vec(rng.normal(0, 1, 6))
+            pos = vec(rng.normal(0, 0.2, 3))
+            field = vec(rng.normal(0, 4e-5, 3))
+            out = np.zeros(10)
+            lib.th_sensors(model, dp(e), dp(n), dp(nu_dot), dp(pos), dp(field), dp(out))
+            s = ideal_sensors(v, e, n, nu_dot, pos, field)
+            worst = max(worst, rel_err(out[0], s.depth), rel_err(out[1:4], s.specific_force),
+                        rel_err(out[4:7], s.angular_rate),
+                        # the field is ~1e-5 T: relative to its own magnitude
+                        float(np.max(np.abs(out[7:10] - s.magnetic_field))
+                              / np.max(np.abs(field))))
+    print(f"\nideal sensors, max rel. error: {worst:.3g}")
+    assert worst <= 1e-12
+
+
+ENV_RUN = Environment(
+    current=np.array([0.15, -0.1, 0.05]),
+    payload=Payload(mass=2.0, volume=5e-4, rope_length=0.6, floor_depth=1.0,
+                    attach=np.array([0.1, 0.0, 0.05]), transition=0.02),
+)
+
+
+def test_plant_trajectory_with_current_and_payload(lib, leonard, gains):
+    """60 s at 1 ms in a current with a payload that lands on the floor and is lifted
+    again: the C plant, one controller period per plant_advance, fed the Python run's
+    f_cmd and w, stays on satsta.plant.rk4_step's trajectory."""
+    traj = _trajectory()  # z: 0.1 m -> 0.5 m -> 0.25 m, the payload lands near 0.35 m
+    n_blocks = round(T_FINAL / PERIOD) + 1
+    tb = np.arange(n_blocks) * PERIOD
+    w_blocks = np.array([2.0, 1.5, 1.0, 0.1, 0.2, 0.2]) * np.cos(
+        2 * np.pi * tb[:, None] / np.array([9.0, 7.0, 6.0, 4.0, 11.0, 8.0]) + np.arange(6))
+
+    def disturbance(t, eta, nu):
+        return w_blocks[round(t / DT) // N_SUB]
+
+    ctrl = Controller("sat-sta", gains["sat-sta"], leonard, ALL, PERIOD)
+    res = simulate_reference(leonard, ctrl, traj, T_FINAL, step=DT, record_period=PERIOD,
+                             disturbance=disturbance, env=ENV_RUN)
+    loads = np.array([payload_load(ENV_RUN.payload, e) for e in res.eta])
+    # a meaningful run: the payload was carried, set down and lifted again
+    assert loads[0] == 1.0 and loads.min() == 0.0 and loads[-1] == 1.0
+    assert np.max(np.abs(res.eta - res.eta_d)) < 0.5
+    x_ref = np.hstack([res.eta, res.nu, res.f])
+    pl = c_plant(lib, leonard, x_ref[0])
+    env = c_env(lib, ENV_RUN)
+    msg = Msg()
+    scale = np.maximum(np.max(np.abs(x_ref), axis=0), 1e-6)
+    worst = np.zeros(x_ref.shape[1])
+    for j in range(len(res.t) - 1):
+        f_cmd = vec(allocate(leonard, res.tau_cmd[j]))
+        rc = lib.plant_advance(pl, dp(f_cmd), dp(vec(w_blocks[j])), env, PERIOD, DT,
+                               msg.buf, 512)
+        assert rc == 0, str(msg)
+        worst = np.maximum(worst, np.abs(plant_x(lib, pl, 18) - x_ref[j + 1]) / scale)
+    print(f"\nplant with current and payload over {res.t[-1]:.0f} s: max error / component "
+          f"scale {np.max(worst):.3g} (eta {np.max(worst[:6]):.3g}, nu {np.max(worst[6:12]):.3g},"
+          f" f {np.max(worst[12:]):.3g})")
+    assert np.max(worst) <= 1e-9
+
+
+def test_plant_rejects_a_non_finite_current(lib, leonard):
+    pl = c_plant(lib, leonard, np.zeros(18))
+    env = c_env(lib, Environment())
+    lib.th_env_set(env, dp(vec([0.0, math.nan, 0.0])), None)
+    msg = Msg()
+    z = vec(np.zeros(6))
+    assert lib.plant_advance(pl, dp(z), dp(z), env, PERIOD, DT, msg.buf, 512) == 3
+    assert str(msg).startswith("current[1]:")
 
 
 # --------------------------------------------------------------------------- #

@@ -11,12 +11,16 @@
  */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "../fmi2/variables.h"
 #include "../shared/defaults.h"
 #include "../shared/vehicle_vars.h"
 #include "laws.h"
+
+/* At most this many samples in one fmi2DoStep (about 1 s of work). */
+#define CONTROLLER_MAX_SAMPLES_PER_STEP 1e6
 
 struct ModelInstance_ {
     /* parameters */
@@ -90,9 +94,10 @@ static const VarInfo variables[] = {
 
 #define N_VARIABLES (sizeof variables / sizeof variables[0])
 
-static const char *const source_files[] = {"fmi2/fmi2_glue.c", "fmi2/variables.c",
-                                           "vehicle/vehicle.c", "controller/laws.c",
-                                           "controller/controller_fmu.c", NULL};
+static const char *const source_files[] = {"fmi2/fmi2_glue.c",   "fmi2/variables.c",
+                                           "vehicle/vehicle.c",  "controller/laws.c",
+                                           "shared/vehicle_vars.c", "controller/controller_fmu.c",
+                                           NULL};
 
 static const ModelInfo info = {
     "AUVController",
@@ -165,6 +170,41 @@ static void copy_diagnostics(Controller *c) {
     memcpy(c->k1, c->ctrl.k1, sizeof c->k1);
 }
 
+/* laws_check_gains says "sat-sta.k1: ... (DOF index [2, 5])" with 0-based DOFs, as
+ * satsta does; add the FMU variables, 1-based: " (FMU variables k1[3], k1[6])". */
+static void name_gain_variables(char *msg, size_t n) {
+    const char *dot = strchr(msg, '.');
+    const char *colon = strchr(msg, ':');
+    const char *dofs = strstr(msg, "(DOF index [");
+    if (dot == NULL || colon == NULL || dofs == NULL || dot > colon) return;
+    char gain[32];
+    size_t len = (size_t)(colon - dot - 1);
+    if (len == 0 || len >= sizeof gain) return;
+    memcpy(gain, dot + 1, len);
+    gain[len] = '\0';
+    char extra[160] = " (FMU variable";
+    const char *p = dofs + strlen("(DOF index [");
+    int count = 0;
+    while (*p != '\0' && *p != ']') {
+        char *end;
+        long i = strtol(p, &end, 10);
+        if (end == p) break;
+        size_t used = strlen(extra);
+        snprintf(extra + used, sizeof extra - used, "%s %s[%ld]", count ? "," : "", gain, i + 1);
+        count++;
+        p = end;
+        while (*p == ',' || *p == ' ') p++;
+    }
+    if (count == 0) return;
+    if (count > 1) {
+        /* "variable" -> "variables" */
+        memmove(extra + 15, extra + 14, strlen(extra + 14) + 1);
+        extra[14] = 's';
+    }
+    size_t used = strlen(msg);
+    snprintf(msg + used, n > used ? n - used : 0, "%s)", extra);
+}
+
 int model_exit_initialization(ModelData *m, char *msg, size_t n) {
     VehicleModel estimate;
     /* laws_init says "period"; name the FMU's variable */
@@ -172,10 +212,15 @@ int model_exit_initialization(ModelData *m, char *msg, size_t n) {
         snprintf(msg, n, "sample_period: must be positive and finite, got %.17g", m->sample_period);
         return 1;
     }
-    if (vehicle_init(&estimate, &m->vehicle, msg, n) != VEH_OK) return 1;
-    if (laws_init(&m->ctrl, m->law, &m->gains, m->mask, m->sample_period, &estimate, msg, n) !=
-        LAW_OK)
+    if (vehicle_init(&estimate, &m->vehicle, msg, n) != VEH_OK) {
+        vehicle_vars_name_message(msg, n, m->vehicle.n_thrusters);
         return 1;
+    }
+    if (laws_init(&m->ctrl, m->law, &m->gains, m->mask, m->sample_period, &estimate, msg, n) !=
+        LAW_OK) {
+        name_gain_variables(msg, n);
+        return 1;
+    }
     memset(m->tau_cmd, 0, sizeof m->tau_cmd);
     memset(m->tau_eta_cmd, 0, sizeof m->tau_eta_cmd);
     copy_diagnostics(m);
@@ -199,15 +244,35 @@ int model_do_step(ModelData *m, double t, double h, char *msg, size_t n) {
     /* A sample instant closer than this to t + h belongs to the next step, so
      * that rounding in the master's time does not move a sample. */
     const double slack = 1e-9 * m->sample_period;
+    /* Bound the work of one call: a huge step or a tiny period must not hang the host. */
+    double due = (t + h - slack - (m->t0 + (double)m->samples * m->sample_period)) /
+                 m->sample_period;
+    if (!(due < CONTROLLER_MAX_SAMPLES_PER_STEP)) {
+        snprintf(msg, n,
+                 "sample_period: %.17g s would need %.3g samples in one communication step of "
+                 "%.17g s (at most %.0f)",
+                 m->sample_period, due, h, CONTROLLER_MAX_SAMPLES_PER_STEP);
+        return 1;
+    }
     for (;;) {
         double t_k = m->t0 + (double)m->samples * m->sample_period;
         if (t_k >= t + h - slack) break;
-        double tau[6];
+        double tau[6], tau_eta[6];
         if (laws_sample(&m->ctrl, m->eta, m->eta_dot, m->eta_d, m->eta_d_dot, m->eta_d_ddot, tau,
                         msg, n) != LAW_OK)
             return 1;
+        earth_wrench(m->eta, tau, tau_eta);
+        for (int i = 0; i < 6; i++) {
+            if (!isfinite(tau[i]) || !isfinite(tau_eta[i])) {
+                snprintf(msg, n,
+                         "tau_cmd[%d]: the law gave a non-finite wrench at t = %.17g s; the "
+                         "inputs are out of any physical range",
+                         i + 1, t_k);
+                return 1;
+            }
+        }
         memcpy(m->tau_cmd, tau, sizeof tau);
-        earth_wrench(m->eta, tau, m->tau_eta_cmd);
+        memcpy(m->tau_eta_cmd, tau_eta, sizeof tau_eta);
         m->samples++;
     }
     copy_diagnostics(m);

@@ -1,6 +1,7 @@
 /*
- * plant.c - fixed-step RK4 integration of the vehicle plant (see plant.h),
- * operation for operation as satsta.reference.plant_derivative and rk4_step.
+ * plant.c - fixed-step RK4 integration of the vehicle plant with its water
+ * current and payload, and the ideal sensor signals (see plant.h), operation
+ * for operation as satsta.plant.
  */
 #include "plant.h"
 
@@ -88,13 +89,78 @@ void plant_wrench(const Plant *pl, double tau[6])
     vehicle_applied_wrench(&pl->vehicle, pl->x + 12, tau);
 }
 
-int plant_derivative(const VehicleModel *v, const double *x, const double *f_cmd,
-                     const double w[6], double *x_dot)
+double plant_payload_wet_weight(const PlantPayload *p)
 {
-    double tau[6];
-    /* eq. (2), eq. (1) with tau = B f, and f_dot = (f_cmd - f)/T. */
+    return (p->mass - p->water_density * p->volume) * p->gravity;
+}
+
+/* e_z^T R a: the depth below the body origin of body point a (R row 2 = R^T e_z). */
+static double down_component(const double r[3][3], const double a[3])
+{
+    return r[2][0] * a[0] + r[2][1] * a[1] + r[2][2] * a[2];
+}
+
+double plant_payload_load(const PlantPayload *p, const double eta[6])
+{
+    double r[3][3], attach_depth, s;
+    vehicle_rotation(eta[3], eta[4], eta[5], r);
+    attach_depth = eta[2] + down_component((const double(*)[3])r, p->attach);
+    s = (p->floor_depth - attach_depth - p->rope_length) / p->transition;
+    /* min(max(s, 0), 1), then the smoothstep 3s^2 - 2s^3 */
+    if (s < 0.0) {
+        s = 0.0;
+    }
+    if (s > 1.0) {
+        s = 1.0;
+    }
+    return s * s * (3.0 - 2.0 * s);
+}
+
+void plant_payload_wrench(const PlantPayload *p, const double eta[6], double out[6])
+{
+    const double load = plant_payload_load(p, eta);
+    double r[3][3], lw;
+    const double *a = p->attach;
+    int i;
+    for (i = 0; i < 6; ++i) {
+        out[i] = 0.0;
+    }
+    if (load == 0.0) {
+        return;
+    }
+    vehicle_rotation(eta[3], eta[4], eta[5], r);
+    /* the carried wet weight along the earth's z axis in body coordinates (R row 2) */
+    lw = load * plant_payload_wet_weight(p);
+    for (i = 0; i < 3; ++i) {
+        out[i] = lw * r[2][i];
+    }
+    /* moment attach x force */
+    out[3] = a[1] * out[2] - a[2] * out[1];
+    out[4] = a[2] * out[0] - a[0] * out[2];
+    out[5] = a[0] * out[1] - a[1] * out[0];
+}
+
+int plant_derivative(const VehicleModel *v, const double *x, const double *f_cmd,
+                     const double w[6], const PlantEnv *env, double *x_dot)
+{
+    double tau[6], w_total[6];
+    const double *wp = w, *current = NULL;
+    int i;
+    /* eq. (2), eq. (1) with tau = B f (+ payload, current), and f_dot = (f_cmd - f)/T. */
     vehicle_applied_wrench(v, x + 12, tau);
-    if (vehicle_rates(v, x, x + 6, tau, w, x_dot, x_dot + 6) != VEH_OK) {
+    if (env != NULL) {
+        current = env->current;
+        if (env->has_payload) {
+            plant_payload_wrench(&env->payload, x, w_total);
+            if (w != NULL) {
+                for (i = 0; i < 6; ++i) {
+                    w_total[i] = w[i] + w_total[i];
+                }
+            }
+            wp = w_total;
+        }
+    }
+    if (vehicle_rates(v, x, x + 6, tau, wp, current, x_dot, x_dot + 6) != VEH_OK) {
         return PLANT_ERR_PITCH;
     }
     vehicle_thruster_rate(v, x + 12, f_cmd, x_dot + 12);
@@ -102,7 +168,7 @@ int plant_derivative(const VehicleModel *v, const double *x, const double *f_cmd
 }
 
 int plant_rk4_step(const VehicleModel *v, const double *x, const double *f_cmd,
-                   const double w[6], double dt, double *x_out)
+                   const double w[6], const PlantEnv *env, double dt, double *x_out)
 {
     const int ns = 12 + v->p.n_thrusters;
     const double half = 0.5 * dt, sixth = dt / 6.0;
@@ -110,31 +176,53 @@ int plant_rk4_step(const VehicleModel *v, const double *x, const double *f_cmd,
     double xs[VEH_MAX_STATE];
     int i;
 
-    if (plant_derivative(v, x, f_cmd, w, k1) != PLANT_OK) {
+    if (plant_derivative(v, x, f_cmd, w, env, k1) != PLANT_OK) {
         return PLANT_ERR_PITCH;
     }
     for (i = 0; i < ns; ++i) {
         xs[i] = x[i] + half * k1[i];
     }
-    if (plant_derivative(v, xs, f_cmd, w, k2) != PLANT_OK) {
+    if (plant_derivative(v, xs, f_cmd, w, env, k2) != PLANT_OK) {
         return PLANT_ERR_PITCH;
     }
     for (i = 0; i < ns; ++i) {
         xs[i] = x[i] + half * k2[i];
     }
-    if (plant_derivative(v, xs, f_cmd, w, k3) != PLANT_OK) {
+    if (plant_derivative(v, xs, f_cmd, w, env, k3) != PLANT_OK) {
         return PLANT_ERR_PITCH;
     }
     for (i = 0; i < ns; ++i) {
         xs[i] = x[i] + dt * k3[i];
     }
-    if (plant_derivative(v, xs, f_cmd, w, k4) != PLANT_OK) {
+    if (plant_derivative(v, xs, f_cmd, w, env, k4) != PLANT_OK) {
         return PLANT_ERR_PITCH;
     }
     for (i = 0; i < ns; ++i) {
         x_out[i] = x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
     return PLANT_OK;
+}
+
+void plant_ideal_sensors(const VehicleModel *v, const double eta[6], const double nu[6],
+                         const double nu_dot[6], const double sensor_position[3],
+                         const double earth_field[3], PlantSensors *out)
+{
+    /* R^T e_z is row 2 of R; the specific force is the acceleration of the body
+     * origin relative to the earth, nu_dot_1 + omega x nu_1, less gravity. */
+    const double *omega = nu + 3;
+    double r[3][3], accel[3];
+    int i;
+    vehicle_rotation(eta[3], eta[4], eta[5], r);
+    accel[0] = nu_dot[0] + (omega[1] * nu[2] - omega[2] * nu[1]);
+    accel[1] = nu_dot[1] + (omega[2] * nu[0] - omega[0] * nu[2]);
+    accel[2] = nu_dot[2] + (omega[0] * nu[1] - omega[1] * nu[0]);
+    out->depth = eta[2] + down_component((const double(*)[3])r, sensor_position);
+    for (i = 0; i < 3; ++i) {
+        out->specific_force[i] = accel[i] - v->p.gravity * r[2][i];
+        out->angular_rate[i] = omega[i];
+        out->magnetic_field[i] =
+            r[0][i] * earth_field[0] + r[1][i] * earth_field[1] + r[2][i] * earth_field[2];
+    }
 }
 
 int plant_substeps(double h_comm, double h, long *n_whole, double *h_last)
@@ -168,8 +256,8 @@ int plant_substeps(double h_comm, double h, long *n_whole, double *h_last)
     return PLANT_OK;
 }
 
-int plant_advance(Plant *pl, const double *f_cmd, const double w[6], double h_comm,
-                  double h_internal, char *msg, size_t n)
+int plant_advance(Plant *pl, const double *f_cmd, const double w[6], const PlantEnv *env,
+                  double h_comm, double h_internal, char *msg, size_t n)
 {
     const VehicleModel *v = &pl->vehicle;
     const int nt = v->p.n_thrusters;
@@ -192,6 +280,13 @@ int plant_advance(Plant *pl, const double *f_cmd, const double w[6], double h_co
             return PLANT_ERR_ARG;
         }
     }
+    for (i = 0; env != NULL && i < 3; ++i) {
+        if (!isfinite(env->current[i])) {
+            vehicle_format_double(env->current[i], num, sizeof num);
+            set_msg(msg, n, "current[%d]: must be finite, got %s", i, num);
+            return PLANT_ERR_ARG;
+        }
+    }
     if (plant_substeps(h_comm, h_internal, &n_whole, &h_last) != PLANT_OK) {
         vehicle_format_double(h_comm, num, sizeof num);
         vehicle_format_double(h_internal, num2, sizeof num2);
@@ -211,7 +306,7 @@ int plant_advance(Plant *pl, const double *f_cmd, const double w[6], double h_co
     n_steps = n_whole + (h_last > 0.0 ? 1 : 0);
     for (k = 0; k < n_steps; ++k) {
         const double dt = (k < n_whole) ? h_internal : h_last;
-        rc = plant_rk4_step(v, x, f_cmd, w, dt, x);
+        rc = plant_rk4_step(v, x, f_cmd, w, env, dt, x);
         if (rc != PLANT_OK) {
             vehicle_format_double(x[4], num, sizeof num);
             set_msg(msg, n,

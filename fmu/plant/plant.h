@@ -1,9 +1,11 @@
 /*
  * plant.h - the vehicle plant integrated in time: state x = [eta (6), nu (6),
  * f (n thruster forces)], eq. (2) for eta, eq. (1) with tau = B f for nu and
- * the first-order thruster lag for f, integrated with fixed-step classical RK4.
- * The C mirror of satsta.reference.plant_derivative / rk4_step and of the
- * thruster handling of simulate_reference. Knows nothing of FMI.
+ * the first-order thruster lag for f, integrated with fixed-step classical RK4;
+ * its environment (a water current and a payload on a rope) and the ideal
+ * sensor signals. The C mirror of satsta.plant (Payload, payload_load,
+ * payload_wrench, plant_derivative, rk4_step, ideal_sensors) and of the
+ * thruster handling of satsta.reference.simulate_reference. Knows nothing of FMI.
  *
  * Plant is plain data (no pointers): memcpy it to save and restore the state.
  */
@@ -29,6 +31,35 @@ enum {
     PLANT_ERR_DIVERGED = 4 /* the state became non-finite */
 };
 
+/* A mass hung from the vehicle on a rope, resting on the floor when the vehicle
+ * is deep (satsta.plant.Payload). The FMU checks the values. */
+typedef struct {
+    double mass;          /* kg */
+    double volume;        /* m^3 (its buoyancy offsets part of the weight) */
+    double rope_length;   /* m */
+    double floor_depth;   /* m */
+    double attach[3];     /* rope attachment point, body frame, m */
+    double transition;    /* depth band of the smoothstep from slack to taut, m, > 0 */
+    double water_density; /* kg/m^3 */
+    double gravity;       /* m/s^2 */
+} PlantPayload;
+
+/* What acts on the vehicle besides its thrusters (satsta.plant.Environment).
+ * A NULL PlantEnv * means calm water and no payload. */
+typedef struct {
+    double current[3];    /* water current, earth frame, m/s (constant over a call) */
+    int has_payload;      /* 0: no payload */
+    PlantPayload payload;
+} PlantEnv;
+
+/* Ideal (noise-free) sensor signals at one instant (satsta.plant.SensorSignals). */
+typedef struct {
+    double depth;             /* depth of the pressure port, m */
+    double specific_force[3]; /* accelerometer at the body origin, body frame, m/s^2 */
+    double angular_rate[3];   /* gyro: omega = nu[3:], rad/s */
+    double magnetic_field[3]; /* the earth's field in the body frame, T */
+} PlantSensors;
+
 typedef struct {
     VehicleModel vehicle;   /* the true vehicle */
     int n_state;            /* 12 + n_thrusters */
@@ -46,14 +77,36 @@ int plant_set_state(Plant *pl, const double eta[6], const double nu[6], const do
 int plant_eta_dot(const Plant *pl, double eta_dot[6]);
 void plant_wrench(const Plant *pl, double tau[6]);
 
-/* x_dot of the plant: eq. (2), eq. (1) with tau = B f and external wrench w,
- * f_dot = (f_cmd - f)/T (0 where T = 0). PLANT_ERR_PITCH near theta = +-pi/2. */
-int plant_derivative(const VehicleModel *v, const double *x, const double *f_cmd,
-                     const double w[6], double *x_dot);
+/* In-water weight (m - rho V) g of the payload, N (Payload.wet_weight). */
+double plant_payload_wet_weight(const PlantPayload *p);
 
-/* One classical RK4 step of length dt with f_cmd and w held; x_out may equal x. */
+/* Fraction 0..1 of the payload's weight the rope carries at pose eta
+ * (satsta.plant.payload_load): 1 while the payload hangs more than `transition`
+ * above the floor, 0 once it reaches it, a smoothstep 3s^2 - 2s^3 between. */
+double plant_payload_load(const PlantPayload *p, const double eta[6]);
+
+/* The body wrench of the rope: the carried wet weight, straight down, at
+ * `attach` (satsta.plant.payload_wrench). */
+void plant_payload_wrench(const PlantPayload *p, const double eta[6], double out[6]);
+
+/* x_dot of the plant (satsta.plant.plant_derivative): eq. (2), eq. (1) with
+ * tau = B f, external wrench w plus the payload's, and the water current of
+ * env (NULL: calm), f_dot = (f_cmd - f)/T (0 where T = 0).
+ * PLANT_ERR_PITCH near theta = +-pi/2. */
+int plant_derivative(const VehicleModel *v, const double *x, const double *f_cmd,
+                     const double w[6], const PlantEnv *env, double *x_dot);
+
+/* One classical RK4 step of length dt with f_cmd, w and env held (the payload
+ * wrench is evaluated in every stage); x_out may equal x. */
 int plant_rk4_step(const VehicleModel *v, const double *x, const double *f_cmd,
-                   const double w[6], double dt, double *x_out);
+                   const double w[6], const PlantEnv *env, double dt, double *x_out);
+
+/* Ideal sensor signals from the state and nu_dot (satsta.plant.ideal_sensors):
+ * the depth of the port at sensor_position (body frame), the specific force
+ * nu_dot[0:3] + omega x nu[0:3] - g R^T e_z, omega, and R^T earth_field. */
+void plant_ideal_sensors(const VehicleModel *v, const double eta[6], const double nu[6],
+                         const double nu_dot[6], const double sensor_position[3],
+                         const double earth_field[3], PlantSensors *out);
 
 /* How a communication step h_comm is covered by internal steps h: *n_whole
  * steps of exactly h, then one partial step of *h_last (0 when h_comm is a
@@ -61,10 +114,11 @@ int plant_rk4_step(const VehicleModel *v, const double *x, const double *f_cmd,
  * h_comm < 0, non-finite values or more than PLANT_MAX_SUBSTEPS steps. */
 int plant_substeps(double h_comm, double h, long *n_whole, double *h_last);
 
-/* Advance the plant over h_comm with f_cmd (n values) and w held: thrusters
- * without lag (T = 0) take f_cmd at once, as in simulate_reference; then the
- * substeps of plant_substeps. On error the state is left unchanged. */
-int plant_advance(Plant *pl, const double *f_cmd, const double w[6], double h_comm,
-                  double h_internal, char *msg, size_t n);
+/* Advance the plant over h_comm with f_cmd (n values), w and env (NULL: calm)
+ * held: thrusters without lag (T = 0) take f_cmd at once, as in
+ * simulate_reference; then the substeps of plant_substeps. On error the state
+ * is left unchanged. */
+int plant_advance(Plant *pl, const double *f_cmd, const double w[6], const PlantEnv *env,
+                  double h_comm, double h_internal, char *msg, size_t n);
 
 #endif /* SATSTA_PLANT_H */

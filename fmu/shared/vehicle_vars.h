@@ -73,4 +73,7 @@
     VP_THRUSTER_(7, T, P), VP_THRUSTER_(8, T, P), VP_THRUSTER_(9, T, P),                         \
     VP_THRUSTER_(10, T, P), VP_THRUSTER_(11, T, P), VP_THRUSTER_(12, T, P)
 
+/* Append the FMU variable(s) to a vehicle_validate message about a thruster. */
+MODEL_API void vehicle_vars_name_message(char *msg, size_t n, int n_thrusters);
+
 #endif /* SHARED_VEHICLE_VARS_H */

@@ -811,17 +811,68 @@ void vehicle_restoring(const VehicleModel *v, const double eta[6], double g[6])
     restoring_k(v, r[2], g);
 }
 
-/* eq. (1) with g(eta) given. */
-static void body_acceleration_g(const VehicleModel *v, const double nu[6], const double tau[6],
-                                const double w[6], const double g[6], double nu_dot[6])
+/* numpy.any(current): a current is given and not all zero (NaN counts as nonzero). */
+static int has_current(const double current[3])
+{
+    return current != NULL && (current[0] != 0.0 || current[1] != 0.0 || current[2] != 0.0);
+}
+
+/* eq. (1) with R(Theta) and g(eta) given; with a current, the relative-velocity
+ * form of satsta.dynamics.body_acceleration (Fossen 2011, 10.3). */
+static void body_acceleration_g(const VehicleModel *v, const double r[3][3], const double nu[6],
+                                const double tau[6], const double w[6], const double current[3],
+                                const double g[6], double nu_dot[6])
 {
     double c[6][6], cn[6], rhs[6];
     int i;
-    vehicle_coriolis(v, nu, c);
-    mat6_vec(CM6(c), nu, cn);
+    if (!has_current(current)) {
+        vehicle_coriolis(v, nu, c);
+        mat6_vec(CM6(c), nu, cn);
+        for (i = 0; i < 6; ++i) {
+            rhs[i] = tau[i] - cn[i] -
+                     (v->p.linear_damping[i] + v->p.quadratic_damping[i] * fabs(nu[i])) * nu[i];
+        }
+    } else {
+        /* v_c = R^T current (body frame); nu_r = nu - [v_c; 0]; nu_c_dot = [S(v_c) omega; 0]
+         * because the current is fixed in the earth frame. */
+        double v_c[3], s[3][3], nu_r[6], nu_c_dot[6], m_a[6][6], c_a[6][6], ca_n[6], ma_c[6];
+        int a, b;
+        for (a = 0; a < 3; ++a) {
+            v_c[a] = r[0][a] * current[0] + r[1][a] * current[1] + r[2][a] * current[2];
+        }
+        for (i = 0; i < 6; ++i) {
+            nu_r[i] = nu[i];
+        }
+        for (a = 0; a < 3; ++a) {
+            nu_r[a] -= v_c[a];
+        }
+        vehicle_skew(v_c, s);
+        for (a = 0; a < 3; ++a) {
+            double sum = 0.0;
+            for (b = 0; b < 3; ++b) {
+                sum += s[a][b] * nu[3 + b];
+            }
+            nu_c_dot[a] = sum;
+            nu_c_dot[3 + a] = 0.0;
+        }
+        for (a = 0; a < 6; ++a) {
+            for (b = 0; b < 6; ++b) {
+                m_a[a][b] = (a == b) ? v->p.added_mass[a] : 0.0;
+            }
+        }
+        vehicle_coriolis_of(v->M_RB, nu, c); /* C_RB(nu) */
+        mat6_vec(CM6(c), nu, cn);
+        vehicle_coriolis_of(CM6(m_a), nu_r, c_a); /* C_A(nu_r) */
+        mat6_vec(CM6(c_a), nu_r, ca_n);
+        mat6_vec(CM6(m_a), nu_c_dot, ma_c);
+        for (i = 0; i < 6; ++i) {
+            rhs[i] = tau[i] - cn[i] - ca_n[i] -
+                     (v->p.linear_damping[i] + v->p.quadratic_damping[i] * fabs(nu_r[i])) *
+                         nu_r[i] +
+                     ma_c[i];
+        }
+    }
     for (i = 0; i < 6; ++i) {
-        rhs[i] = tau[i] - cn[i] -
-                 (v->p.linear_damping[i] + v->p.quadratic_damping[i] * fabs(nu[i])) * nu[i];
         rhs[i] -= g[i];
         if (w != NULL) {
             rhs[i] += w[i];
@@ -831,11 +882,13 @@ static void body_acceleration_g(const VehicleModel *v, const double nu[6], const
 }
 
 void vehicle_body_acceleration(const VehicleModel *v, const double eta[6], const double nu[6],
-                               const double tau[6], const double w[6], double nu_dot[6])
+                               const double tau[6], const double w[6], const double current[3],
+                               double nu_dot[6])
 {
-    double g[6];
-    vehicle_restoring(v, eta, g);
-    body_acceleration_g(v, nu, tau, w, g, nu_dot);
+    double r[3][3], g[6];
+    vehicle_rotation(eta[3], eta[4], eta[5], r);
+    restoring_k(v, r[2], g);
+    body_acceleration_g(v, CM3(r), nu, tau, w, current, g, nu_dot);
 }
 
 int vehicle_earth_terms(const VehicleModel *v, const double eta[6], const double nu[6],
@@ -1220,7 +1273,9 @@ int vehicle_init(VehicleModel *v, const VehicleParams *p, char *msg, size_t n)
     memset(v, 0, sizeof *v);
     v->p = *p;
     v->weight = p->mass * p->gravity;
-    /* M and M^-1 are constant; cached because every model evaluation needs them. */
+    /* M_RB, M and M^-1 are constant; cached because every model evaluation needs
+     * them (M_RB for the relative-velocity form with a water current). */
+    vehicle_rigid_body_mass(p, v->M_RB);
     vehicle_mass_matrix(p, v->M);
     if (mat6_inverse(CM6(v->M), v->M_inv) != VEH_OK) {
         set_msg(msg, n, "added_mass: M = M_RB + M_A is singular");
@@ -1238,7 +1293,8 @@ int vehicle_init(VehicleModel *v, const VehicleParams *p, char *msg, size_t n)
 }
 
 int vehicle_rates(const VehicleModel *v, const double eta[6], const double nu[6],
-                  const double tau[6], const double w[6], double eta_dot[6], double nu_dot[6])
+                  const double tau[6], const double w[6], const double current[3],
+                  double eta_dot[6], double nu_dot[6])
 {
     /* Same values as vehicle_eta_dot and vehicle_body_acceleration (the trig of
      * R and T is computed once and shared; each is deterministic). */
@@ -1257,6 +1313,6 @@ int vehicle_rates(const VehicleModel *v, const double eta[6], const double nu[6]
     block_diag(CM3(r), CM3(t), j);
     mat6_vec(CM6(j), nu, eta_dot);
     restoring_k(v, r[2], g);
-    body_acceleration_g(v, nu, tau, w, g, nu_dot);
+    body_acceleration_g(v, CM3(r), nu, tau, w, current, g, nu_dot);
     return VEH_OK;
 }

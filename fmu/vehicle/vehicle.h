@@ -1,8 +1,9 @@
 /*
  * vehicle.h - the 6-DOF vehicle model of the paper in C: parameters and their
- * validation, the derived constants (M, M^-1, B, B^+), kinematics J(eta) of
- * eq. (2), the body-frame model of eq. (1), the earth-frame terms of eq. (3),
- * thruster allocation with force limits and the first-order thruster lag.
+ * validation, the derived constants (M_RB, M, M^-1, B, B^+), kinematics J(eta)
+ * of eq. (2), the body-frame model of eq. (1) (also in a water current), the
+ * earth-frame terms of eq. (3), thruster allocation with force limits and the
+ * first-order thruster lag.
  *
  * This is the C mirror of the Python reference satsta/{kinematics, dynamics,
  * thrusters, vehicle, angles}.py: same formulas, same order of operations
@@ -75,6 +76,7 @@ typedef struct {
 typedef struct {
     VehicleParams p;
     double weight;                        /* W = mass * gravity, N */
+    double M_RB[6][6];                    /* rigid-body part of M (Fossen 2011, eq. 3.44) */
     double M[6][6];                       /* M = M_RB + M_A, eq. (1) */
     double M_inv[6][6];
     double B[6][VEH_MAX_THRUSTERS];       /* configuration matrix, tau = B f */
@@ -138,13 +140,21 @@ void vehicle_coriolis(const VehicleModel *v, const double nu[6], double C[6][6])
 void vehicle_damping(const VehicleModel *v, const double nu[6], double D[6][6]);
 /* g(eta) of eq. (1): weight at r_g, buoyancy at r_b (Fossen 2011, 4.5). */
 void vehicle_restoring(const VehicleModel *v, const double eta[6], double g[6]);
-/* nu_dot = M^-1 [tau + w - C(nu) nu - D(nu) nu - g(eta)], eq. (1); w may be NULL. */
+/* nu_dot = M^-1 [tau + w - C(nu) nu - D(nu) nu - g(eta)], eq. (1); w may be NULL.
+ * With a water current (earth frame, m/s; NULL or all zero: none) the
+ * hydrodynamic terms act on the relative velocity nu_r = nu - [R^T v_c; 0]
+ * (Fossen 2011, 10.3), as satsta.dynamics.body_acceleration:
+ * M^-1 [tau + w - C_RB(nu) nu - C_A(nu_r) nu_r - D(nu_r) nu_r + M_A nu_c_dot - g],
+ * nu_c_dot = [(R^T v_c) x omega; 0]. */
 void vehicle_body_acceleration(const VehicleModel *v, const double eta[6], const double nu[6],
-                               const double tau[6], const double w[6], double nu_dot[6]);
-/* eta_dot = J(eta) nu (eq. 2) and nu_dot of eq. (1) in one evaluation, the
- * right-hand side of the plant; VEH_ERR_PITCH near theta = +-pi/2. */
+                               const double tau[6], const double w[6], const double current[3],
+                               double nu_dot[6]);
+/* eta_dot = J(eta) nu (eq. 2) and nu_dot of eq. (1) (with the current, as
+ * vehicle_body_acceleration) in one evaluation, the right-hand side of the
+ * plant; VEH_ERR_PITCH near theta = +-pi/2. */
 int vehicle_rates(const VehicleModel *v, const double eta[6], const double nu[6],
-                  const double tau[6], const double w[6], double eta_dot[6], double nu_dot[6]);
+                  const double tau[6], const double w[6], const double current[3],
+                  double eta_dot[6], double nu_dot[6]);
 /* M_eta, C_eta (with the J_dot term), D_eta, g_eta of eq. (3), plus J and J^-1. */
 int vehicle_earth_terms(const VehicleModel *v, const double eta[6], const double nu[6],
                         VehicleEarthTerms *out);
