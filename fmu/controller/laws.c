@@ -9,7 +9,6 @@
 #include "laws.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -29,16 +28,6 @@ static const int ASTA_GAINS[] = {LAW_GAIN_GAMMA,   LAW_GAIN_OMEGA,  LAW_GAIN_ZET
                                  LAW_GAIN_K1_MIN,  LAW_GAIN_ETA_BAR, LAW_GAIN_K1_INIT};
 static const int PID_GAINS[] = {LAW_GAIN_KP, LAW_GAIN_KI, LAW_GAIN_KD};
 
-static void set_msg(char *msg, size_t n, const char *fmt, ...)
-{
-    va_list ap;
-    if (msg == NULL || n == 0) {
-        return;
-    }
-    va_start(ap, fmt);
-    vsnprintf(msg, n, fmt, ap);
-    va_end(ap);
-}
 
 static double sgn(double x)
 {
@@ -97,7 +86,7 @@ int laws_check_gains(int law, const LawGains *gains, const int mask[6], char *ms
     int k, i;
 
     if (count == 0) {
-        set_msg(msg, n, "unknown law %d (known: sat-sta, sta, asta, pid)", law);
+        vehicle_message(msg, n, "unknown law %d (known: sat-sta, sta, asta, pid)", law);
         return LAW_ERR_GAIN;
     }
     for (k = 0; k < count; ++k) {
@@ -109,7 +98,7 @@ int laws_check_gains(int law, const LawGains *gains, const int mask[6], char *ms
         int bad = 0;
         for (i = 0; i < 6; ++i) {
             if (!isfinite(arr[i])) {
-                set_msg(msg, n, "%s.%s: expected 6 finite values", LAW_NAMES[law],
+                vehicle_message(msg, n, "%s.%s: expected 6 finite values", LAW_NAMES[law],
                         GAIN_NAMES[ids[k]]);
                 return LAW_ERR_GAIN;
             }
@@ -127,7 +116,7 @@ int laws_check_gains(int law, const LawGains *gains, const int mask[6], char *ms
         }
         if (bad) {
             vehicle_format_list(arr, 6, list, sizeof list);
-            set_msg(msg, n, "%s.%s: must be %s on the controlled DOFs, got %s (DOF index [%s])",
+            vehicle_message(msg, n, "%s.%s: must be %s on the controlled DOFs, got %s (DOF index [%s])",
                     LAW_NAMES[law], GAIN_NAMES[ids[k]], positive ? "positive" : "non-negative",
                     list, dofs);
             return LAW_ERR_GAIN;
@@ -156,18 +145,18 @@ int laws_init(LawController *c, int law, const LawGains *gains, const int mask[6
     int i;
 
     if (law < 0 || law >= LAW_COUNT) {
-        set_msg(msg, n, "unknown law %d (known: sat-sta, sta, asta, pid)", law);
+        vehicle_message(msg, n, "unknown law %d (known: sat-sta, sta, asta, pid)", law);
         return LAW_ERR_GAIN;
     }
     for (i = 0; i < 6; ++i) {
         if (mask[i] != 0 && mask[i] != 1) {
-            set_msg(msg, n, "mask: expected 6 booleans");
+            vehicle_message(msg, n, "mask: expected 6 booleans");
             return LAW_ERR_GAIN;
         }
     }
     if (!(isfinite(period) && period > 0.0)) {
         vehicle_format_double(period, num, sizeof num);
-        set_msg(msg, n, "period: must be positive and finite, got %s", num);
+        vehicle_message(msg, n, "period: must be positive and finite, got %s", num);
         return LAW_ERR_GAIN;
     }
     if (laws_check_gains(law, gains, mask, msg, n) != LAW_OK) {
@@ -279,7 +268,7 @@ static int check_input(const char *name, const double x[6], char *msg, size_t n)
         if (!isfinite(x[i])) {
             char num[40];
             vehicle_format_double(x[i], num, sizeof num);
-            set_msg(msg, n, "%s[%d]: must be finite, got %s", name, i, num);
+            vehicle_message(msg, n, "%s[%d]: must be finite, got %s", name, i, num);
             return 0;
         }
     }

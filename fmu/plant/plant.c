@@ -6,20 +6,9 @@
 #include "plant.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
-static void set_msg(char *msg, size_t n, const char *fmt, ...)
-{
-    va_list ap;
-    if (msg == NULL || n == 0) {
-        return;
-    }
-    va_start(ap, fmt);
-    vsnprintf(msg, n, fmt, ap);
-    va_end(ap);
-}
 
 /* "eta[2]", "nu[4]" or "f[1]" for state index i. */
 static void state_name(int i, char *buf, size_t n)
@@ -72,7 +61,7 @@ int plant_set_state(Plant *pl, const double eta[6], const double nu[6], const do
     bad = first_non_finite(x, pl->n_state);
     if (bad >= 0) {
         state_name(bad, name, sizeof name);
-        set_msg(msg, n, "%s: must be finite", name);
+        vehicle_message(msg, n, "%s: must be finite", name);
         return PLANT_ERR_ARG;
     }
     memcpy(pl->x, x, sizeof(double) * (size_t)pl->n_state);
@@ -269,28 +258,28 @@ int plant_advance(Plant *pl, const double *f_cmd, const double w[6], const Plant
     for (i = 0; i < nt; ++i) {
         if (!isfinite(f_cmd[i])) {
             vehicle_format_double(f_cmd[i], num, sizeof num);
-            set_msg(msg, n, "f_cmd[%d]: must be finite, got %s", i, num);
+            vehicle_message(msg, n, "f_cmd[%d]: must be finite, got %s", i, num);
             return PLANT_ERR_ARG;
         }
     }
     for (i = 0; i < 6; ++i) {
         if (!isfinite(w[i])) {
             vehicle_format_double(w[i], num, sizeof num);
-            set_msg(msg, n, "w[%d]: must be finite, got %s", i, num);
+            vehicle_message(msg, n, "w[%d]: must be finite, got %s", i, num);
             return PLANT_ERR_ARG;
         }
     }
     for (i = 0; env != NULL && i < 3; ++i) {
         if (!isfinite(env->current[i])) {
             vehicle_format_double(env->current[i], num, sizeof num);
-            set_msg(msg, n, "current[%d]: must be finite, got %s", i, num);
+            vehicle_message(msg, n, "current[%d]: must be finite, got %s", i, num);
             return PLANT_ERR_ARG;
         }
     }
     if (plant_substeps(h_comm, h_internal, &n_whole, &h_last) != PLANT_OK) {
         vehicle_format_double(h_comm, num, sizeof num);
         vehicle_format_double(h_internal, num2, sizeof num2);
-        set_msg(msg, n,
+        vehicle_message(msg, n,
                 "step: need a finite h_comm >= 0 and a finite h_internal > 0 with at most %ld "
                 "substeps, got h_comm = %s s, h_internal = %s s",
                 PLANT_MAX_SUBSTEPS, num, num2);
@@ -309,7 +298,7 @@ int plant_advance(Plant *pl, const double *f_cmd, const double w[6], const Plant
         rc = plant_rk4_step(v, x, f_cmd, w, env, dt, x);
         if (rc != PLANT_OK) {
             vehicle_format_double(x[4], num, sizeof num);
-            set_msg(msg, n,
+            vehicle_message(msg, n,
                     "eta[4] (theta): an RK4 stage of substep %ld reached |theta| >= pi/2 - 0.001 "
                     "(Assumption 1; J(eta) is singular at +-pi/2); theta = %s rad at the start "
                     "of the substep",
@@ -319,7 +308,7 @@ int plant_advance(Plant *pl, const double *f_cmd, const double w[6], const Plant
         bad = first_non_finite(x, pl->n_state);
         if (bad >= 0) {
             state_name(bad, name, sizeof name);
-            set_msg(msg, n, "%s: the plant state is not finite after substep %ld (diverged)",
+            vehicle_message(msg, n, "%s: the plant state is not finite after substep %ld (diverged)",
                     name, k);
             return PLANT_ERR_DIVERGED;
         }

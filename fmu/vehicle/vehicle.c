@@ -40,7 +40,7 @@ static const char *const DOF_NAMES[6] = {"x", "y", "z", "phi", "theta", "psi"};
 /* messages                                                                  */
 /* ------------------------------------------------------------------------ */
 
-static void set_msg(char *msg, size_t n, const char *fmt, ...)
+void vehicle_message(char *msg, size_t n, const char *fmt, ...)
 {
     va_list ap;
     if (msg == NULL || n == 0) {
@@ -502,7 +502,7 @@ int vehicle_check_pitch(double theta, char *msg, size_t n)
     char num[40];
     if (!(fabs(theta) < 0.5 * VEH_PI - VEH_PITCH_MARGIN)) {
         vehicle_format_double(theta, num, sizeof num);
-        set_msg(msg, n,
+        vehicle_message(msg, n,
                 "theta = %s rad: |theta| must stay below pi/2 - 0.001 "
                 "(Assumption 1; J(eta) is singular at +-pi/2)",
                 num);
@@ -1076,7 +1076,7 @@ static int finite_scalar(const char *where, double x, char *msg, size_t n)
     char num[40];
     if (!isfinite(x)) {
         vehicle_format_double(x, num, sizeof num);
-        set_msg(msg, n, "%s: must be finite, got %s", where, num);
+        vehicle_message(msg, n, "%s: must be finite, got %s", where, num);
         return 0;
     }
     return 1;
@@ -1087,7 +1087,7 @@ static int finite_vector(const char *where, const double *x, int count, char *ms
     char list[256];
     if (!all_finite(x, count)) {
         vehicle_format_list(x, count, list, sizeof list);
-        set_msg(msg, n, "%s: must be finite, got %s", where, list);
+        vehicle_message(msg, n, "%s: must be finite, got %s", where, list);
         return 0;
     }
     return 1;
@@ -1108,12 +1108,12 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
     }
     if (p->mass <= 0.0) {
         vehicle_format_double(p->mass, num, sizeof num);
-        set_msg(msg, n, "mass: must be positive, got %s", num);
+        vehicle_message(msg, n, "mass: must be positive, got %s", num);
         return VEH_ERR_PARAM;
     }
     if (!all_finite(&p->inertia[0][0], 9)) {
         format_mat3(p->inertia, list, sizeof list);
-        set_msg(msg, n, "inertia: must be finite, got %s", list);
+        vehicle_message(msg, n, "inertia: must be finite, got %s", list);
         return VEH_ERR_PARAM;
     }
     for (i = 0; i < 3; ++i) {
@@ -1127,13 +1127,13 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
     for (i = 0; i < 3; ++i) {
         for (j = 0; j < 3; ++j) {
             if (!(fabs(p->inertia[i][j] - p->inertia[j][i]) <= atol)) {
-                set_msg(msg, n, "inertia: must be symmetric");
+                vehicle_message(msg, n, "inertia: must be symmetric");
                 return VEH_ERR_PARAM;
             }
         }
     }
     if (!is_positive_definite(&p->inertia[0][0], 3)) {
-        set_msg(msg, n, "inertia: must be positive definite");
+        vehicle_message(msg, n, "inertia: must be positive definite");
         return VEH_ERR_PARAM;
     }
     if (!finite_vector("r_g", p->r_g, 3, msg, n) || !finite_vector("r_b", p->r_b, 3, msg, n)) {
@@ -1145,7 +1145,7 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
         }
         if (nonneg_vals[k] < 0.0) {
             vehicle_format_double(nonneg_vals[k], num, sizeof num);
-            set_msg(msg, n, "%s: must be non-negative, got %s", nonneg_keys[k], num);
+            vehicle_message(msg, n, "%s: must be non-negative, got %s", nonneg_keys[k], num);
             return VEH_ERR_PARAM;
         }
     }
@@ -1157,7 +1157,7 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
             for (i = 0; i < 6; ++i) {
                 if (vec_vals[k][i] < 0.0) {
                     vehicle_format_list(vec_vals[k], 6, list, sizeof list);
-                    set_msg(msg, n, "%s: must be non-negative (dissipative), got %s", vec_keys[k],
+                    vehicle_message(msg, n, "%s: must be non-negative (dissipative), got %s", vec_keys[k],
                             list);
                     return VEH_ERR_PARAM;
                 }
@@ -1172,22 +1172,22 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
         }
     }
     if (!is_positive_definite(m_sym, 6)) {
-        set_msg(msg, n, "added_mass: M = M_RB + M_A is not positive definite");
+        vehicle_message(msg, n, "added_mass: M = M_RB + M_A is not positive definite");
         return VEH_ERR_PARAM;
     }
     for (i = 0; i < 6; ++i) {
         if (p->actuated[i] != 0 && p->actuated[i] != 1) {
-            set_msg(msg, n, "actuated: expected 6 booleans");
+            vehicle_message(msg, n, "actuated: expected 6 booleans");
             return VEH_ERR_PARAM;
         }
         n_act += p->actuated[i];
     }
     if (p->n_thrusters <= 0) {
-        set_msg(msg, n, "thruster: at least one thruster is needed");
+        vehicle_message(msg, n, "thruster: at least one thruster is needed");
         return VEH_ERR_PARAM;
     }
     if (p->n_thrusters > VEH_MAX_THRUSTERS) {
-        set_msg(msg, n, "thruster: at most %d thrusters are supported, got %d", VEH_MAX_THRUSTERS,
+        vehicle_message(msg, n, "thruster: at most %d thrusters are supported, got %d", VEH_MAX_THRUSTERS,
                 p->n_thrusters);
         return VEH_ERR_PARAM;
     }
@@ -1215,7 +1215,7 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
         norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         if (fabs(norm - 1.0) > VEH_UNIT_TOLERANCE) {
             vehicle_format_double(norm, num, sizeof num);
-            set_msg(msg, n, "%s.direction: must be a unit vector, |d| = %s", where, num);
+            vehicle_message(msg, n, "%s.direction: must be a unit vector, |d| = %s", where, num);
             return VEH_ERR_PARAM;
         }
         snprintf(field, sizeof field, "%s.f_min", where);
@@ -1229,7 +1229,7 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
         if (!(t->f_min < t->f_max)) {
             vehicle_format_double(t->f_min, num, sizeof num);
             vehicle_format_double(t->f_max, num2, sizeof num2);
-            set_msg(msg, n, "%s: f_min must be below f_max, got %s >= %s", where, num, num2);
+            vehicle_message(msg, n, "%s: f_min must be below f_max, got %s >= %s", where, num, num2);
             return VEH_ERR_PARAM;
         }
         snprintf(field, sizeof field, "%s.time_constant", where);
@@ -1237,13 +1237,13 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
             return VEH_ERR_PARAM;
         }
         if (t->time_constant < 0.0) {
-            set_msg(msg, n, "%s.time_constant: must be non-negative", where);
+            vehicle_message(msg, n, "%s.time_constant: must be non-negative", where);
             return VEH_ERR_PARAM;
         }
     }
     vehicle_configuration_matrix(p, b);
     if (actuated_rank(CMT(b), p->n_thrusters, p->actuated, &rank) != VEH_OK) {
-        set_msg(msg, n, "thruster: the SVD of the configuration matrix did not converge");
+        vehicle_message(msg, n, "thruster: the SVD of the configuration matrix did not converge");
         return VEH_ERR_NUMERIC;
     }
     if (rank < n_act) {
@@ -1256,7 +1256,7 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
                 append(list, sizeof list, &used, "'");
             }
         }
-        set_msg(msg, n,
+        vehicle_message(msg, n,
                 "thruster: the configuration matrix is rank-deficient for the actuated DOFs [%s]",
                 list);
         return VEH_ERR_PARAM;
@@ -1278,12 +1278,12 @@ int vehicle_init(VehicleModel *v, const VehicleParams *p, char *msg, size_t n)
     vehicle_rigid_body_mass(p, v->M_RB);
     vehicle_mass_matrix(p, v->M);
     if (mat6_inverse(CM6(v->M), v->M_inv) != VEH_OK) {
-        set_msg(msg, n, "added_mass: M = M_RB + M_A is singular");
+        vehicle_message(msg, n, "added_mass: M = M_RB + M_A is singular");
         return VEH_ERR_NUMERIC;
     }
     vehicle_configuration_matrix(p, v->B);
     if (configuration_pinv(CMT(v->B), p->n_thrusters, v->B_pinv) != VEH_OK) {
-        set_msg(msg, n, "thruster: the SVD of the configuration matrix did not converge");
+        vehicle_message(msg, n, "thruster: the SVD of the configuration matrix did not converge");
         return VEH_ERR_NUMERIC;
     }
     if (msg != NULL && n > 0) {

@@ -178,6 +178,13 @@ void vehicle_applied_wrench(const VehicleModel *v, const double *f, double tau[6
 
 /* Wrap an angle to (-pi, pi] exactly as satsta.angles.wrap_angle; NaN for non-finite. */
 double vehicle_wrap_angle(double a);
+
+/* printf into msg (at most n bytes; nothing when msg is NULL): the one way the model
+ * code writes its messages. */
+#if defined(__GNUC__)
+__attribute__((format(printf, 3, 4)))
+#endif
+void vehicle_message(char *msg, size_t n, const char *fmt, ...);
 /* Format x as Python's repr(float) does ("1.0", "0.1", "1e-07", "nan"). */
 void vehicle_format_double(double x, char *buf, size_t n);
 /* Format n values as a Python list of floats, "[1.0, 2.0]". */
