@@ -163,7 +163,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     import io
 
     from cosim.files import write_bytes_atomic
-    from cosim.report import metrics, scenario_figure, write_metrics_json, write_run_csv
+    from cosim.report import (
+        estimate_figure,
+        has_estimates,
+        metrics,
+        scenario_figure,
+        write_metrics_json,
+        write_run_csv,
+    )
     from cosim.tables import metrics_table
 
     s = _scenario(args.scenario)
@@ -177,10 +184,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     write_metrics_json(stem.with_suffix(".json"), run)
     written = [stem.with_suffix(".csv"), stem.with_suffix(".json")]
     if args.plot:
-        buf = io.BytesIO()
-        scenario_figure({law: run}, f"{s.name}: {law}").savefig(buf, format="png", dpi=120)
-        write_bytes_atomic(stem.with_suffix(".png"), buf.getvalue())
-        written.append(stem.with_suffix(".png"))
+        figures = {stem.with_suffix(".png"): scenario_figure({law: run}, f"{s.name}: {law}")}
+        if has_estimates(run):
+            figures[out / f"{s.name}_{law}_estimate.png"] = estimate_figure(run)
+        for path, fig in figures.items():
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=120)
+            write_bytes_atomic(path, buf.getvalue())
+            written.append(path)
     for p in written:
         print(f"wrote {p}")
     return 0

@@ -7,6 +7,15 @@ steps the filter, and outputs η̂, η̂̇ for the controller. x and y are not
 observable from these sensors: they are output as 0 (and their rates as 0), and
 a scenario that uses the filter must leave them uncontrolled, as the paper's
 experiments did. The plant's truth is never passed to the controller.
+
+The master calls every Python block once at t = 0 *before* the FMUs are
+initialised (so that their t = 0 inputs exist), then again at t = 0 in its
+loop. At that first call the plant has produced nothing yet: its specific
+force reads exactly zero, which no vehicle in water (nor a real accelerometer,
+whose noise alone is non-zero) ever reads. The block then outputs zeros and
+takes no sample, so the filter starts from the plant's first real outputs.
+A call at a time not after the last one stepped (a repeated call) holds the
+outputs.
 """
 
 from __future__ import annotations
@@ -24,8 +33,22 @@ from estimation.sensors import IdealSignals, SensorConfig, SensorSuite
 DOF6 = range(1, 7)
 SIGNALS_IN = (["depth"] + [f"specific_force[{i}]" for i in range(1, 4)]
               + [f"angular_rate[{i}]" for i in range(1, 4)] + ["eta[6]"])
+#: The block's outputs. The first twelve feed the controller; the others are
+#: recorded beside the plant's truth (:func:`cosim.runner.run_law`):
+#: ``sigma_eta_hat[i]``, ``sigma_eta_hat_dot[i]`` the filter's 1σ of η̂ and η̂̇
+#: (0 for the not-estimated x, y); ``depth_meas``, ``heading_meas``,
+#: ``specific_force_meas[i]``, ``angular_rate_meas[i]`` the latest sample of
+#: each sensor, held until the next one (the raw measurements the filter used).
 NAV_OUT = ([f"eta_hat[{i}]" for i in DOF6] + [f"eta_hat_dot[{i}]" for i in DOF6]
-           + [f"sigma_eta_hat[{i}]" for i in DOF6])
+           + [f"sigma_eta_hat[{i}]" for i in DOF6] + [f"sigma_eta_hat_dot[{i}]" for i in DOF6]
+           + ["depth_meas", "heading_meas"]
+           + [f"specific_force_meas[{i}]" for i in range(1, 4)]
+           + [f"angular_rate_meas[{i}]" for i in range(1, 4)])
+# Slices of the output vector.
+_ETA, _ETA_DOT, _SD, _SD_DOT = slice(0, 6), slice(6, 12), slice(12, 18), slice(18, 24)
+_DEPTH, _HEADING, _ACCEL, _GYRO = 24, 25, slice(26, 29), slice(29, 32)
+# x, y entries (not estimated) of η̂, η̂̇ and their σ: output as 0.
+_XY = np.array([0, 1, 6, 7, 12, 13, 18, 19])
 
 
 class Navigation:
@@ -34,24 +57,35 @@ class Navigation:
     def __init__(self, sensors: SensorConfig, estimator: EkfConfig, seed: int) -> None:
         self.suite = SensorSuite(sensors, seed)
         self.ekf = NavigationEKF(estimator)
+        self.t_last: float | None = None
 
     def __call__(self, t: float, inputs: np.ndarray, out: np.ndarray) -> None:
-        signals = IdealSignals(
-            depth=float(inputs[0]),
-            specific_force=inputs[1:4].copy(),
-            angular_rate=inputs[4:7].copy(),
-            heading=float(inputs[7]),
-        )
-        m = self.suite.sample(t, signals)
+        if self.t_last is None and not inputs[1:4].any():
+            out[:] = 0.0  # the master's pre-initialisation call: no plant outputs yet
+            return
+        if self.t_last is not None and t <= self.t_last:
+            return  # a repeated call: the outputs of t_last hold
+        self.t_last = t
+        # ``inputs`` is the master's fresh copy of the signals: views of it are safe.
+        m = self.suite.sample(t, IdealSignals(float(inputs[0]), inputs[1:4], inputs[4:7],
+                                              float(inputs[7])))
         if m.imu is None and not self.ekf.initialized:
             out[:] = 0.0
             return
         est = self.ekf.step(t, m.imu, depth=m.depth, mag=m.mag)
-        eta, eta_dot = est.filled()
-        out[:6] = eta
-        out[6:12] = eta_dot
-        sd = np.sqrt(np.maximum(np.diag(est.eta_cov), 0.0))
-        out[12:] = np.where(np.isfinite(sd), sd, 0.0)
+        out[_ETA] = est.eta
+        out[_ETA_DOT] = est.eta_dot
+        # The diagonals are views; a negative rounding of a variance reads as 0.
+        np.sqrt(np.maximum(est.eta_cov.diagonal(), 0.0), out=out[_SD])
+        np.sqrt(np.maximum(est.eta_dot_cov.diagonal(), 0.0), out=out[_SD_DOT])
+        out[_XY] = 0.0  # x, y and their rates are not estimated (NaN in the Estimate)
+        if m.depth is not None:
+            out[_DEPTH] = m.depth
+        if m.mag is not None:
+            out[_HEADING] = m.mag
+        if m.imu is not None:
+            out[_ACCEL] = m.imu.accel
+            out[_GYRO] = m.imu.gyro
 
 
 def _configs(sensors: dict[str, Any] | None, estimator: dict[str, Any] | None,
@@ -68,9 +102,22 @@ def _configs(sensors: dict[str, Any] | None, estimator: dict[str, Any] | None,
 
 
 def check_navigation(sensors: dict[str, Any] | None, estimator: dict[str, Any] | None,
-                     gravity: float) -> None:
-    """Validate a scenario's [sensors] and [estimator_tuning] tables (ValueError names the key)."""
-    _configs(sensors, estimator, gravity)
+                     gravity: float, communication_step: float | None = None) -> None:
+    """Validate a scenario's [sensors] and [estimator_tuning] tables (ValueError names the key).
+
+    With ``communication_step`` (the scenario's ``plant.communication_step``), also
+    check that the IMU period is a whole multiple of it: the block steps with the
+    master, and a faster IMU would sample the plant's held outputs twice.
+    """
+    sensor_config, _ = _configs(sensors, estimator, gravity)
+    if communication_step is not None:
+        period = 1.0 / sensor_config.imu.rate
+        k = round(period / communication_step)
+        if k < 1 or abs(k * communication_step - period) > 1e-9 * period:
+            raise ValueError(
+                f"sensors.imu.rate: {sensor_config.imu.rate:g} Hz gives a period of "
+                f"{period:.6g} s, not a whole multiple of plant.communication_step "
+                f"({communication_step:g} s)")
 
 
 def navigation_block(

@@ -45,8 +45,12 @@ __all__ = [
     "PAPER",
     "PAPER_CASES",
     "DepthYawMetrics",
+    "EstimateTrack",
     "RunResult",
     "depth_yaw",
+    "estimate_figure",
+    "estimate_tracks",
+    "has_estimates",
     "metrics",
     "paper_values",
     "scenario_figure",
@@ -530,6 +534,154 @@ def scenario_figure(runs: Mapping[str, RunResult], title: str) -> Figure:
     return fig
 
 
+# ---------------------------------------------------------------- estimate figure
+
+#: The signals the navigation block (:mod:`cosim.navigation`) records, which
+#: :func:`estimate_figure` needs beside the plant's pose and body velocity.
+_NAV_NEEDED = ("nav.eta_hat[3]", "nav.eta_hat[6]", "nav.eta_hat_dot[3]", "nav.eta_hat_dot[6]",
+               "nav.sigma_eta_hat[3]", "nav.sigma_eta_hat[6]", "nav.sigma_eta_hat_dot[3]",
+               "nav.sigma_eta_hat_dot[6]", *(f"plant.nu[{i}]" for i in range(1, 7)))
+
+
+@dataclass(frozen=True)
+class EstimateTrack:
+    """One estimated quantity of a run beside its truth, in SI units.
+
+    Attributes
+    ----------
+    label, unit : str
+        What it is ("depth z", ...) and its SI unit.
+    truth, estimate, sigma : ndarray, shape (n,)
+        The plant's value, the filter's estimate and the filter's 1σ. Angles:
+        ``estimate`` is placed on the branch of ``truth`` (the error is wrapped).
+    measured : ndarray, shape (n,) or None
+        The sensor's latest sample, held between samples, where the quantity is
+        measured directly (depth, heading), else None.
+    """
+
+    label: str
+    unit: str
+    truth: NDArray[np.float64]
+    estimate: NDArray[np.float64]
+    sigma: NDArray[np.float64]
+    measured: NDArray[np.float64] | None = None
+
+
+def has_estimates(run: RunResult) -> bool:
+    """Whether ``run`` recorded the navigation block's estimates (``estimator = "ekf"``)."""
+    return all(name in run.extra for name in _NAV_NEEDED)
+
+
+def estimate_tracks(run: RunResult) -> dict[str, EstimateTrack]:
+    """Depth, yaw, heave rate and yaw rate of ``run``: truth, estimate, 1σ, measurement.
+
+    The truth is the plant's: z and ψ from its pose, ż and ψ̇ from J(η)ν with
+    its recorded body velocity ``plant.nu`` (exactly the plant's η̇ of eq. (2)).
+
+    Returns
+    -------
+    dict
+        ``{"z", "psi", "z_dot", "psi_dot"}`` to :class:`EstimateTrack`.
+
+    Raises
+    ------
+    ValueError
+        If the run has no estimates (it was not run with the estimator).
+    """
+    missing = [n for n in _NAV_NEEDED if n not in run.extra]
+    if missing:
+        raise ValueError(f"{run.name}: no estimates recorded (missing {missing[0]!r}; "
+                         "run it with estimator='ekf')")
+    e = run.extra
+    phi, theta = run.eta[:, 3], run.eta[:, 4]
+    u, v, w, _p, q, r = (e[f"plant.nu[{i}]"] for i in range(1, 7))
+    sf, cf, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+    z_dot = -st * u + ct * sf * v + ct * cf * w
+    psi_dot = (sf * q + cf * r) / ct
+    psi = run.eta[:, PSI]
+
+    def on_branch(angle: NDArray[np.float64]) -> NDArray[np.float64]:
+        return psi + np.asarray(wrap_angle(angle - psi))
+
+    heading = e.get("nav.heading_meas")
+    return {
+        "z": EstimateTrack("depth z", "m", run.eta[:, Z], e["nav.eta_hat[3]"],
+                           e["nav.sigma_eta_hat[3]"], e.get("nav.depth_meas")),
+        "psi": EstimateTrack("yaw ψ", "rad", psi, on_branch(e["nav.eta_hat[6]"]),
+                             e["nav.sigma_eta_hat[6]"],
+                             None if heading is None else on_branch(heading)),
+        "z_dot": EstimateTrack("heave rate ż", "m/s", z_dot, e["nav.eta_hat_dot[3]"],
+                               e["nav.sigma_eta_hat_dot[3]"]),
+        "psi_dot": EstimateTrack("yaw rate dψ/dt", "rad/s", psi_dot, e["nav.eta_hat_dot[6]"],
+                                 e["nav.sigma_eta_hat_dot[6]"]),
+    }
+
+
+def _sample_instants(held: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Where a held measurement takes a new value (its sample instants, approximately)."""
+    new = np.ones(held.shape, dtype=bool)
+    new[1:] = held[1:] != held[:-1]
+    return new
+
+
+def estimate_figure(run: RunResult, title: str | None = None) -> Figure:
+    """The filter's estimates against the plant's truth, with the ±3σ band.
+
+    Parameters
+    ----------
+    run : RunResult
+        A run with the estimator in the loop (see :func:`has_estimates`).
+    title : str, optional
+        Figure title (default: the scenario and law).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        2 × 2 axes: depth, yaw (top), heave rate, yaw rate (bottom). In each the
+        truth (black, label ``"truth"``), the estimate (label ``"estimate"``), the
+        ±3σ band around the estimate (a ``fill_between``, label ``"±3σ"``) and,
+        for depth and yaw, the sensor's samples (grey dots, label
+        ``"measured"``). Yaw in degrees, yaw rate in deg/s; built on the Figure
+        API (no pyplot state).
+
+    Raises
+    ------
+    ValueError
+        If the run has no estimates.
+    """
+    from matplotlib.figure import Figure
+
+    tracks = estimate_tracks(run)
+    fig = Figure(figsize=(11.0, 7.0), layout="constrained")
+    axs = fig.subplots(2, 2, sharex=True)
+    color = _law_colors([run.law])[run.law]
+    panels = (("z", 1.0, "depth z (m)"), ("psi", math.degrees(1.0), "yaw ψ (deg)"),
+              ("z_dot", 1.0, "heave rate ż (m/s)"), ("psi_dot", math.degrees(1.0),
+                                                      "yaw rate dψ/dt (deg/s)"))
+    for ax, (key, scale, ylabel) in zip(axs.flat, panels, strict=True):
+        tr = tracks[key]
+        est, band = tr.estimate * scale, 3.0 * tr.sigma * scale
+        ax.fill_between(run.t, est - band, est + band, color=color, alpha=0.25,
+                        linewidth=0.0, label="±3σ")
+        if tr.measured is not None:
+            new = _sample_instants(tr.measured)
+            ax.plot(run.t[new], tr.measured[new] * scale, ".", color="0.55", markersize=2.0,
+                    label="measured", zorder=1.5)
+        ax.plot(run.t, est, color=color, linewidth=1.0, label="estimate", zorder=2.5)
+        ax.plot(run.t, tr.truth * scale, color="black", linewidth=0.9, label="truth",
+                zorder=3.0)
+        ax.set_title(tr.label)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, linewidth=0.4, alpha=0.6)
+    for ax in axs[-1]:
+        ax.set_xlabel("time (s)")
+    handles, labels = axs[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), frameon=False)
+    fig.suptitle(title or f"{run.scenario}: {LAW_TITLES.get(run.law, run.law)}, "
+                 "EKF estimates vs truth (±3σ)")
+    return fig
+
+
 def _figure_title(scenario: str) -> str:
     return _FIGURE_TITLES.get(scenario, f"Scenario: {scenario}")
 
@@ -673,6 +825,12 @@ def _index(scenarios: list[str], runs: dict[str, dict[str, RunResult]],
                   "Runs: " + ", ".join(
                       f"[{LAW_TITLES.get(law, law)}](runs/{csv_names[(scenario, law)]})"
                       for law in _law_order(list(runs[scenario])))]
+        estimated = [law for law in _law_order(list(runs[scenario]))
+                     if has_estimates(runs[scenario][law])]
+        if estimated:
+            lines += ["", "Estimates vs truth (EKF in the loop, ±3σ): " + ", ".join(
+                f"[{LAW_TITLES.get(law, law)}]({scenario}_{law}_estimate.png)"
+                for law in estimated)]
     return "\n".join(lines) + "\n"
 
 
@@ -681,6 +839,8 @@ def write_report(out_dir: Path | str, results: Results) -> list[Path]:
 
     Files: ``table2.md``, ``table3.md``, ``tables.csv``, ``metrics.json``, one
     figure ``<scenario>.png`` per scenario (scenarios with no run are skipped),
+    ``<scenario>_<law>_estimate.png`` per run with the estimator in the loop
+    (:func:`estimate_figure`),
     ``runs/<scenario>_<law>.csv`` per run and ``index.md`` linking them, written
     last.
 
@@ -722,6 +882,14 @@ def write_report(out_dir: Path | str, results: Results) -> list[Path]:
     }
     # Look scenario_figure up at call time (module global) so that it can be replaced.
     figures = {f"{s}.png": _png(scenario_figure(runs[s], _figure_title(s))) for s in scenarios}
+    for s in scenarios:
+        for law in _law_order(list(runs[s])):
+            if has_estimates(runs[s][law]):
+                name = f"{s}_{law}_estimate.png"
+                if name.casefold() in {n.casefold() for n in figures}:
+                    raise ValueError(f"the estimate figure of run {s}/{law} would overwrite "
+                                     f"the figure {name}")
+                figures[name] = _png(estimate_figure(runs[s][law]))
 
     (out / "runs").mkdir(parents=True, exist_ok=True)
     written: list[Path] = []

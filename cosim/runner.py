@@ -22,7 +22,7 @@ from cosim.fmu_params import controller_parameters, vehicle_parameters
 from cosim.master import Connection, CosimResult, Cosimulation, FmuBlock, PythonBlock
 from cosim.navigation import NAV_OUT, SIGNALS_IN, navigation_block
 from cosim.report import RunResult
-from cosim.scenario import Scenario
+from cosim.scenario import Scenario, ScenarioError
 from satsta.design import design_gains, load_design
 
 DOF6 = range(1, 7)
@@ -77,8 +77,8 @@ def build_system(
     if estimator not in ("none", "ekf"):
         raise ValueError(f"estimator: expected 'none' or 'ekf', got {estimator!r}")
     if estimator == "ekf" and (s.mask[0] or s.mask[1]):
-        raise ValueError(f"{s.name}: x and y are not observable by the estimator; "
-                         "leave them uncontrolled")
+        raise ScenarioError(f"{s.path}: key 'controller.mask': x and y are not observable from "
+                            "the sensors the estimator uses; leave them uncontrolled")
     gains = scenario_gains(s)
     h = communication_step or s.communication_step
     traj = s.trajectory

@@ -328,7 +328,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         from cosim.navigation import check_navigation
 
         try:
-            check_navigation(sensors, tuning, plant_vehicle.gravity)
+            check_navigation(sensors, tuning, plant_vehicle.gravity, comm)
         except ValueError as exc:
             raise ScenarioError(f"{path}: {exc}") from None
         if estimator == "ekf" and (mask[0] or mask[1]):
