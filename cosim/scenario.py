@@ -46,7 +46,9 @@ class Push:
     def value(self, t: float) -> float:
         """The push's profile (0..1) at time t."""
         s = (t - self.start) / self.duration
-        if s < 0.0 or s >= 1.0:
+        # the tolerance keeps a push from lasting one step longer through rounding
+        # (8.6 - 8.0 = 0.5999999999999996 < 0.6)
+        if s < 0.0 or s >= 1.0 - 1e-9:
             return 0.0
         return math.sin(math.pi * s) if self.shape == "half-sine" else 1.0
 

@@ -29,6 +29,12 @@ from satsta.vehicle import Vehicle
 
 LAW_NAMES = ("sat-sta", "sta", "asta", "pid")
 
+#: |σ| at or below this is rounding noise and sgn(σ) is 0 there. At rest σ is ~1e-21
+#: with a sign set by the order of floating-point operations; the super-twisting
+#: integral would amplify that sign into a different trajectory in each
+#: implementation (the C controller uses the same threshold).
+SIGMA_ZERO = 1e-12
+
 
 class GainError(ValueError):
     """A gain is missing, malformed or outside the range its equation needs."""
@@ -262,11 +268,16 @@ def _body_velocity(eta: np.ndarray, eta_dot: np.ndarray) -> np.ndarray:
     return jacobian_inv(eta) @ eta_dot
 
 
+def sigma_sign(sigma: np.ndarray) -> np.ndarray:
+    """sgn(σ) of eqs. (11)-(12), (38)-(39), zero where |σ| <= :data:`SIGMA_ZERO`."""
+    return np.where(np.abs(sigma) <= SIGMA_ZERO, 0.0, np.sign(sigma))
+
+
 def _sat_sta(
     g: SatStaGains, s: LawState, sigma: np.ndarray, h: float, mask: np.ndarray
 ) -> np.ndarray:
     """u_sat of eqs. (11), (13), element-wise (errata), and the update of Λ by eq. (12)."""
-    sgn = np.sign(sigma)
+    sgn = sigma_sign(sigma)
     # Gains on uncontrolled DOFs are unchecked and unused: keep them out of sat and 1/k3.
     delta = np.where(mask, g.delta, 1.0)
     k3 = np.where(mask, g.k3, 1.0)
@@ -280,7 +291,7 @@ def _sat_sta(
 
 def _sta(g: StaGains, s: LawState, sigma: np.ndarray, h: float, mask: np.ndarray) -> np.ndarray:
     """u_STA of eq. (38) and the update of Λ by eq. (39)."""
-    sgn = np.sign(sigma)
+    sgn = sigma_sign(sigma)
     u = -g.k1 * np.sqrt(np.abs(sigma)) * sgn + s.integral
     s.integral = np.where(mask, s.integral - h * g.k2 * sgn, s.integral)
     return u
@@ -288,7 +299,7 @@ def _sta(g: StaGains, s: LawState, sigma: np.ndarray, h: float, mask: np.ndarray
 
 def _asta(g: AstaGains, s: LawState, sigma: np.ndarray, h: float, mask: np.ndarray) -> np.ndarray:
     """u of eq. (38) with the adaptive gains of eqs. (40)-(41) (NOTES.md §2)."""
-    sgn = np.sign(sigma)
+    sgn = sigma_sign(sigma)
     k1 = s.k1
     k2 = 2.0 * g.epsilon * k1 + g.beta + 4.0 * g.epsilon**2  # eq. (41)
     u = -k1 * np.sqrt(np.abs(sigma)) * sgn + s.integral

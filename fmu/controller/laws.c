@@ -28,6 +28,14 @@ static const int ASTA_GAINS[] = {LAW_GAIN_GAMMA,   LAW_GAIN_OMEGA,  LAW_GAIN_ZET
                                  LAW_GAIN_K1_MIN,  LAW_GAIN_ETA_BAR, LAW_GAIN_K1_INIT};
 static const int PID_GAINS[] = {LAW_GAIN_KP, LAW_GAIN_KI, LAW_GAIN_KD};
 
+/* sgn(sigma) with |sigma| <= LAW_SIGMA_ZERO read as 0 (satsta.laws.sigma_sign). */
+static double sgn_sigma(double x)
+{
+    if (fabs(x) <= LAW_SIGMA_ZERO) {
+        return 0.0;
+    }
+    return (double)((x > 0.0) - (x < 0.0));
+}
 
 static double sgn(double x)
 {
@@ -187,7 +195,7 @@ static void sat_sta(LawController *c, const double sigma[6], double u[6])
     const double h = c->period;
     int i;
     for (i = 0; i < 6; ++i) {
-        const double s = sgn(sigma[i]);
+        const double s = sgn_sigma(sigma[i]);
         double q = sqrt(fabs(sigma[i]));
         /* sat_delta of eq. (13), as numpy.clip(q, -delta, delta) */
         if (q < -delta[i]) {
@@ -213,7 +221,7 @@ static void sta(LawController *c, const double sigma[6], double u[6])
     const double h = c->period;
     int i;
     for (i = 0; i < 6; ++i) {
-        const double s = sgn(sigma[i]);
+        const double s = sgn_sigma(sigma[i]);
         u[i] = -k1[i] * sqrt(fabs(sigma[i])) * s + c->integral[i];
         if (c->mask[i]) {
             c->integral[i] = c->integral[i] - h * k2[i] * s;
@@ -234,7 +242,7 @@ static void asta(LawController *c, const double sigma[6], double u[6])
     const double h = c->period;
     int i;
     for (i = 0; i < 6; ++i) {
-        const double s = sgn(sigma[i]);
+        const double s = sgn_sigma(sigma[i]);
         const double k1 = c->k1[i];
         const double k2 = 2.0 * eps[i] * k1 + beta[i] + 4.0 * (eps[i] * eps[i]); /* eq. (41) */
         /* eq. (40), read as the adaptation rate of Shtessel et al. (2012). */

@@ -23,6 +23,12 @@
 
 #include "../vehicle/vehicle.h"
 
+/* |sigma| at or below this is rounding noise, and sgn(sigma) is 0 there: at rest sigma
+ * is ~1e-21 with a sign that depends on the order of floating-point operations, and
+ * the super-twisting integral would amplify that sign into a different trajectory in
+ * each implementation (satsta.laws.SIGMA_ZERO). */
+#define LAW_SIGMA_ZERO 1e-12
+
 typedef enum { LAW_SAT_STA = 0, LAW_STA = 1, LAW_ASTA = 2, LAW_PID = 3, LAW_COUNT = 4 } LawKind;
 
 /* Every gain of every law, per DOF; a law reads the ones it needs
