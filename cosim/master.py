@@ -224,9 +224,14 @@ class Cosimulation:
         self.index: dict[str, int] = {}
         self._fmus: list[_Fmu | None] = []
         layout: list[str] = []
+        # An FMU's outputs are read each step only if something uses them: a
+        # connection or the recording (with record=None, everything is recorded).
+        used = None if record is None else {c.source for c in connections} | set(record)
         for b in blocks:
             if isinstance(b, FmuBlock):
                 fmu = _Fmu(b, self.index)
+                if used is not None:
+                    fmu.outputs = [n for n in fmu.outputs if f"{b.name}.{n}" in used]
                 outs = fmu.outputs
             else:
                 fmu = None
@@ -312,9 +317,18 @@ class Cosimulation:
         after_cols, after_sig = self._rec_after
         row = 0
         t = 0.0
-        fmus = [(i, f) for i, f in enumerate(self._fmus) if f is not None]
+        signals = self.signals
+        jacobi = self.order == "jacobi"
         try:
             self._initialize(t_final)
+            plan = []
+            for i, (b, f) in enumerate(zip(self.blocks, self._fmus, strict=True)):
+                if f is None:
+                    plan.append((self.ratios[i], None, i, b.step, None, None, None, None))
+                else:
+                    fns = f.fns
+                    plan.append((self.ratios[i], f, i, b.step, fns["fmi2SetReal"],
+                                 fns["fmi2DoStep"], fns["fmi2GetReal"], f.slave.component))
             for k in range(n_steps + 1):
                 t = k * self.macro
                 recording = k % self.record_every == 0
@@ -328,29 +342,30 @@ class Cosimulation:
                     break
                 if progress is not None and k % 1000 == 0:
                     progress(t)
-                if self.order == "jacobi":
-                    for i, f in fmus:
-                        if k % self.ratios[i] == 0 and f.n_in:
-                            np.take(self.signals, f.in_idx, out=f.in_np)
-                for i, block in enumerate(self.blocks):
-                    r = self.ratios[i]
+                if jacobi:
+                    for r, f, *_ in plan:
+                        if f is not None and f.n_in and k % r == 0:
+                            signals.take(f.in_idx, out=f.in_np)
+                for r, f, i, step, set_real, do_step, get_real, comp in plan:
                     if k % r:
                         continue
-                    f = self._fmus[i]
                     if f is None:
                         self._python_step(i, t)
                         continue
-                    fns = f.fns
+                    # raw ctypes calls on buffers resolved once; statuses above warning fail
                     if f.n_in:
-                        if self.order == "gauss-seidel":
-                            np.take(self.signals, f.in_idx, out=f.in_np)
-                        f.check(fns["fmi2SetReal"](f.slave.component, f.in_vr, f.n_in, f.in_buf),
-                                "fmi2SetReal", t)
-                    f.check(fns["fmi2DoStep"](f.slave.component, t, block.step, 1),
-                            "fmi2DoStep", t)
+                        if not jacobi:
+                            signals.take(f.in_idx, out=f.in_np)
+                        rc = set_real(comp, f.in_vr, f.n_in, f.in_buf)
+                        if rc > 1:
+                            f.check(rc, "fmi2SetReal", t)
+                    rc = do_step(comp, t, step, 1)
+                    if rc > 1:
+                        f.check(rc, "fmi2DoStep", t)
                     if f.n_out:
-                        f.check(fns["fmi2GetReal"](f.slave.component, f.out_vr, f.n_out,
-                                                   f.out_ptr), "fmi2GetReal", t + block.step)
+                        rc = get_real(comp, f.out_vr, f.n_out, f.out_ptr)
+                        if rc > 1:
+                            f.check(rc, "fmi2GetReal", t + step)
                 if recording:
                     rec[row, after_cols] = self.signals[after_sig]
                     row += 1
@@ -377,7 +392,7 @@ class Cosimulation:
             f.check(f.fns["fmi2EnterInitializationMode"](f.slave.component),
                     "fmi2EnterInitializationMode", 0.0)
             if f.n_in:
-                np.take(self.signals, f.in_idx, out=f.in_np)
+                self.signals.take(f.in_idx, out=f.in_np)
                 f.check(f.fns["fmi2SetReal"](f.slave.component, f.in_vr, f.n_in, f.in_buf),
                         "fmi2SetReal", 0.0)
             f.check(f.fns["fmi2ExitInitializationMode"](f.slave.component),

@@ -83,10 +83,16 @@ def build_system(
     h = communication_step or s.communication_step
     traj = s.trajectory
 
+    # The reference and the pushes are known in advance: tabulate them on the
+    # communication grid once, so a step only copies a row.
+    n = round(s.duration / h)
+    grid = np.arange(n + 1) * h
+    eta_d, eta_d_dot, eta_d_ddot = traj.evaluate(grid)
+    pushes = np.array([s.disturbance(t) for t in grid]) if s.pushes else np.zeros((n + 1, 6))
+    table = np.hstack([eta_d, eta_d_dot, eta_d_ddot, pushes])
+
     def reference(t: float, _inputs: np.ndarray, out: np.ndarray) -> None:
-        a, b, c = traj.evaluate(t)
-        out[:6], out[6:12], out[12:18] = a, b, c
-        out[18:] = s.disturbance(t)
+        out[:] = table[min(round(t / h), n)]
 
     ctrl_params = vehicle_parameters(s.controller_vehicle) | controller_parameters(
         law, gains[law], s.mask, s.period)
