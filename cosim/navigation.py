@@ -66,19 +66,16 @@ class Navigation:
         if self.t_last is not None and t <= self.t_last:
             return  # a repeated call: the outputs of t_last hold
         self.t_last = t
-        # ``inputs`` is the master's fresh copy of the signals: views of it are safe.
-        m = self.suite.sample(t, IdealSignals(float(inputs[0]), inputs[1:4], inputs[4:7],
-                                              float(inputs[7])))
+        # One conversion of the inputs to floats; the sensors work on floats.
+        v = inputs.tolist()
+        m = self.suite.sample(t, IdealSignals(v[0], v[1:4], v[4:7], v[7]))
         if m.imu is None and not self.ekf.initialized:
             out[:] = 0.0
             return
         est = self.ekf.step(t, m.imu, depth=m.depth, mag=m.mag)
-        out[_ETA] = est.eta
-        out[_ETA_DOT] = est.eta_dot
-        # The diagonals are views; a negative rounding of a variance reads as 0.
-        np.sqrt(np.maximum(est.eta_cov.diagonal(), 0.0), out=out[_SD])
-        np.sqrt(np.maximum(est.eta_dot_cov.diagonal(), 0.0), out=out[_SD_DOT])
-        out[_XY] = 0.0  # x, y and their rates are not estimated (NaN in the Estimate)
+        # η̂, η̂̇ and their 1σ in one write; x, y and their rates are not
+        # estimated (NaN in the Estimate) and output as 0.
+        out[:24] = est.flat(0.0)
         if m.depth is not None:
             out[_DEPTH] = m.depth
         if m.mag is not None:

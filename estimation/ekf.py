@@ -139,6 +139,23 @@ _ETA_IDX = np.array([[IZ], [IPHI], [ITHETA], [IPSI]])  # column: p[_ETA_IDX, _ET
 _NAN66 = np.full((6, 6), np.nan)
 _EYE3 = np.eye(3)
 _PI = math.pi
+_NA = DIM_X + 12  # columns of the augmented transition [F | G' | E_b]
+
+
+def _fa_index() -> NDArray[np.intp]:
+    """Flat indices into Fa (11×23) of the interval-dependent entries, in the order
+    in which :meth:`NavigationEKF.propagate` lists their values."""
+    f_entries = [(0, 1), (0, 2), (0, 3), (0, 5), (0, 6), (0, 7),
+                 (1, 2), (1, 3), (1, 5), (1, 6), (1, 7), (1, 8), (1, 9), (1, 10),
+                 (2, 2), (2, 3), (2, 8), (2, 9), (2, 10),
+                 (3, 2), (3, 3), (3, 8), (3, 9), (3, 10),
+                 (4, 2), (4, 3), (4, 8), (4, 9), (4, 10)]
+    # G' = F[:, 5:11] again in columns 11..16.
+    g_entries = [(i, j + 6) for i, j in f_entries if j >= 5]
+    return np.array([i * _NA + j for i, j in f_entries + g_entries], dtype=np.intp)
+
+
+_FA_IDX = _fa_index()
 
 
 def _wrap(a: float) -> float:
@@ -363,9 +380,12 @@ class UpdateRecord:
     accepted: bool
 
 
-@dataclass(frozen=True)
 class Estimate:
     """The filter's output at one instant, in the controller's convention.
+
+    Read-only. Built by :meth:`NavigationEKF.estimate` from copies of x and P;
+    η̂, η̂̇, their covariances and σs are computed on first access (the loop
+    reads only some of them at every step).
 
     Attributes
     ----------
@@ -381,6 +401,9 @@ class Estimate:
     eta_dot_cov : ndarray, shape (6, 6)
         Covariance of η̂̇, first order: P_żż, and T (P_bg + σ_g² I) Tᵀ for the
         Euler rates (gyro white noise plus bias uncertainty); NaN for x, y.
+    eta_std, eta_dot_std : ndarray, shape (6,)
+        1σ of η̂ and η̂̇, the square roots of the diagonals of ``eta_cov`` and
+        ``eta_dot_cov`` (a negative rounding of a variance reads as 0; NaN for x, y).
     x : ndarray, shape (11,)
         Full state, ordered as :data:`STATE_NAMES`.
     P : ndarray, shape (11, 11)
@@ -389,14 +412,154 @@ class Estimate:
         The updates made at this step.
     """
 
-    t: float
-    eta: NDArray[np.float64]
-    eta_dot: NDArray[np.float64]
-    eta_cov: NDArray[np.float64]
-    eta_dot_cov: NDArray[np.float64]
-    x: NDArray[np.float64]
-    P: NDArray[np.float64]
-    updates: tuple[UpdateRecord, ...] = ()
+    __slots__ = (
+        "_P",
+        "_eta",
+        "_eta_cov",
+        "_eta_dot",
+        "_eta_dot_cov",
+        "_rates",
+        "_t",
+        "_updates",
+        "_var_g",
+        "_w",
+        "_x",
+    )
+
+    def __init__(
+        self,
+        t: float,
+        eta: NDArray[np.float64],
+        eta_dot: NDArray[np.float64],
+        eta_cov: NDArray[np.float64],
+        eta_dot_cov: NDArray[np.float64],
+        x: NDArray[np.float64],
+        P: NDArray[np.float64],
+        updates: tuple[UpdateRecord, ...] = (),
+    ) -> None:
+        self._t, self._x, self._P, self._updates = t, x, P, updates
+        self._eta, self._eta_dot = eta, eta_dot
+        self._eta_cov, self._eta_dot_cov = eta_cov, eta_dot_cov
+        self._w = self._var_g = self._rates = None
+
+    @classmethod
+    def _lazy(
+        cls, t: float, x: NDArray[np.float64], P: NDArray[np.float64], w: Any,
+        var_g: float, updates: tuple[UpdateRecord, ...],
+    ) -> Estimate:
+        # x, P: the caller's copies; w: the latest gyro sample (3 floats).
+        e = object.__new__(cls)
+        e._t, e._x, e._P, e._updates, e._w, e._var_g = t, x, P, updates, w, var_g
+        e._eta = e._eta_dot = e._eta_cov = e._eta_dot_cov = e._rates = None
+        return e
+
+    @property
+    def t(self) -> float:
+        return self._t
+
+    @property
+    def x(self) -> NDArray[np.float64]:
+        return self._x
+
+    @property
+    def P(self) -> NDArray[np.float64]:
+        return self._P
+
+    @property
+    def updates(self) -> tuple[UpdateRecord, ...]:
+        return self._updates
+
+    def _t_and_rates(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """T(Θ̂) and [ż, φ̇, θ̇, ψ̇] (the expressions of the original eager Estimate)."""
+        if self._rates is None:
+            x = self._x
+            phi, theta = x[IPHI], x[ITHETA]
+            sf, cf = math.sin(phi), math.cos(phi)
+            st, ct = math.sin(theta), math.cos(theta)
+            t_mat = np.array(
+                [[1.0, sf * st / ct, cf * st / ct], [0.0, cf, -sf], [0.0, sf / ct, cf / ct]]
+            )
+            w = np.zeros(3) if self._w is None else np.asarray(self._w, dtype=float)
+            self._rates = (t_mat, t_mat @ (w - x[IBG]))
+        return self._rates
+
+    @property
+    def eta(self) -> NDArray[np.float64]:
+        if self._eta is None:
+            x = self._x
+            self._eta = np.array([math.nan, math.nan, x[IZ], x[IPHI], x[ITHETA], x[IPSI]])
+        return self._eta
+
+    @property
+    def eta_dot(self) -> NDArray[np.float64]:
+        if self._eta_dot is None:
+            eta_dot = np.empty(6)
+            eta_dot[:2] = math.nan
+            eta_dot[2] = self._x[IW]
+            eta_dot[3:] = self._t_and_rates()[1]
+            self._eta_dot = eta_dot
+        return self._eta_dot
+
+    @property
+    def eta_cov(self) -> NDArray[np.float64]:
+        if self._eta_cov is None:
+            eta_cov = _NAN66.copy()
+            eta_cov[2:, 2:] = self._P[_ETA_IDX, _ETA_IDX.T]
+            self._eta_cov = eta_cov
+        return self._eta_cov
+
+    @property
+    def eta_dot_cov(self) -> NDArray[np.float64]:
+        if self._eta_dot_cov is None:
+            p = self._P
+            t_mat = self._t_and_rates()[0]
+            cov = _NAN66.copy()
+            cov[2:, 2:] = 0.0
+            cov[2, 2] = p[IW, IW]
+            cov[3:, 3:] = t_mat @ (p[IBG, IBG] + self._var_g * _EYE3) @ t_mat.T
+            self._eta_dot_cov = cov
+        return self._eta_dot_cov
+
+    @property
+    def eta_std(self) -> NDArray[np.float64]:
+        return np.sqrt(np.maximum(self.eta_cov.diagonal(), 0.0))
+
+    @property
+    def eta_dot_std(self) -> NDArray[np.float64]:
+        return np.sqrt(np.maximum(self.eta_dot_cov.diagonal(), 0.0))
+
+    def flat(self, fill: float = 0.0) -> list[float]:
+        """η̂, η̂̇, σ(η̂), σ(η̂̇) as one list of 24 floats, x and y entries set to ``fill``.
+
+        What the navigation block outputs; it computes only the diagonals (in
+        closed form, equal to ``eta_std``, ``eta_dot_std`` to rounding).
+        """
+        x, p = self._x.tolist(), self._P
+        rates = self._t_and_rates()[1].tolist()
+        # The σ of the Euler rates: diag T (P_bg + σ_g² I) Tᵀ, row by row.
+        pb = p[IBG, IBG].tolist()
+        vg = self._var_g if self._var_g is not None else 0.0
+        m00, m01, m02 = pb[0][0] + vg, pb[0][1], pb[0][2]
+        m10, m11, m12 = pb[1][0], pb[1][1] + vg, pb[1][2]
+        m20, m21, m22 = pb[2][0], pb[2][1], pb[2][2] + vg
+        rows = self._t_and_rates()[0].tolist()
+        sd_rate = []
+        for a, b, c in rows:
+            v = (a * (m00 * a + m01 * b + m02 * c) + b * (m10 * a + m11 * b + m12 * c)
+                 + c * (m20 * a + m21 * b + m22 * c))
+            sd_rate.append(math.sqrt(v) if v > 0.0 else (v if v != v else 0.0))
+        d = p.diagonal().tolist()
+
+        def sd(v: float) -> float:
+            return math.sqrt(v) if v > 0.0 else (v if v != v else 0.0)  # NaN stays NaN
+
+        return [fill, fill, x[IZ], x[IPHI], x[ITHETA], x[IPSI],
+                fill, fill, x[IW], rates[0], rates[1], rates[2],
+                fill, fill, sd(d[IZ]), sd(d[IPHI]), sd(d[ITHETA]), sd(d[IPSI]),
+                fill, fill, sd(d[IW]), sd_rate[0], sd_rate[1], sd_rate[2]]
+
+    def __repr__(self) -> str:
+        return f"Estimate(t={self._t!r}, eta={self.eta!r}, eta_dot={self.eta_dot!r})"
 
     def filled(
         self, eta_xy: ArrayLike = (0.0, 0.0), eta_dot_xy: ArrayLike = (0.0, 0.0)
@@ -426,22 +589,27 @@ class Estimate:
 # ------------------------------------------------------------------ the filter
 
 
+def _tilt_f(fx: float, fy: float, fz: float) -> tuple[float, float, tuple[float, ...]]:
+    """:func:`_tilt` with G as a flat tuple of 6 floats (row-major)."""
+    rho2 = fy * fy + fz * fz
+    rho = math.sqrt(rho2)
+    n2 = fx * fx + rho2
+    g = (0.0, fz / rho2, -fy / rho2, rho / n2, -fx * fy / (rho * n2), -fx * fz / (rho * n2))
+    return math.atan2(-fy, -fz), math.atan2(fx, rho), g
+
+
 def _tilt(fx: float, fy: float, fz: float) -> tuple[float, float, NDArray[np.float64]]:
     """Roll, pitch of a specific-force reading f, and G = ∂(φ, θ)/∂f (2×3).
 
     At rest f = −g Rᵀ e_z = g [sin θ, −cos θ sin φ, −cos θ cos φ], hence
     φ = atan2(−f_y, −f_z), θ = atan2(f_x, √(f_y² + f_z²)).
     """
-    rho2 = fy * fy + fz * fz
-    rho = math.sqrt(rho2)
-    n2 = fx * fx + rho2
-    g = np.array(
-        [
-            [0.0, fz / rho2, -fy / rho2],
-            [rho / n2, -fx * fy / (rho * n2), -fx * fz / (rho * n2)],
-        ]
-    )
-    return math.atan2(-fy, -fz), math.atan2(fx, rho), g
+    phi, theta, g = _tilt_f(fx, fy, fz)
+    return phi, theta, np.array(g).reshape(2, 3)
+
+
+# Flat indices into H (2×11) of the tilt update's non-zero entries: φ, θ, b_a.
+_H_TILT_IDX = np.array([r * DIM_X + c for r in (0, 1) for c in (IPHI, ITHETA, 5, 6, 7)])
 
 
 class NavigationEKF(ExtendedKalmanFilter):
@@ -514,6 +682,23 @@ class NavigationEKF(ExtendedKalmanFilter):
         self._h_heading = np.zeros((1, DIM_X))
         self._h_heading[0, IPSI] = 1.0
         self._eye = np.eye(DIM_X)
+        # The prediction's covariance step as one product (see predict):
+        # Fa = [F | G' | E_b] (11×23), Pa = blkdiag(P, Σ_u, Q_b) (23×23), so that
+        # Fa Pa Faᵀ = F P Fᵀ + G' Σ_u G'ᵀ + E_b Q_b E_bᵀ with G' = −G = F[:, 5:11]
+        # (∂ẋ/∂u = −∂ẋ/∂b), i.e. F P Fᵀ + Q. Only the entries of Fa that depend
+        # on the interval are written each step (_FA_IDX).
+        self._fa = np.zeros((DIM_X, _NA))
+        self._fa[:, :DIM_X] = np.eye(DIM_X)
+        self._fa[5:, 17:] = np.eye(6)
+        self._fa_flat = self._fa.reshape(-1)
+        self._pa = np.zeros((_NA, _NA))
+        self._pa[11:17, 11:17] = np.diag(self._var_u)
+        self._pa_dt: float | None = None  # the dt of the Q_b block of Pa
+        self._fresh = False  # F, Q (in Fa, Pa) are those of the interval just set
+        self._prev_u: tuple[Any, list[float], list[float]] | None = None
+        self._r_depth_f = c.depth_noise**2
+        self._r_heading_f = c.heading_noise**2
+        self._gravity = c.gravity
         #: Every update made so far, in order.
         self.records: list[UpdateRecord] = []
         #: Counts per sensor: accepted (fused), rejected (by the gate), skipped
@@ -577,28 +762,157 @@ class NavigationEKF(ExtendedKalmanFilter):
         big_b[IPHI : IPSI + 1, 3:] = t
         return big_a, big_b
 
+    # ------------------------------------- filterpy results of the last update
+
+    @property
+    def S(self) -> Any:
+        """filterpy's ``S`` of the last update (materialised on access)."""
+        self._materialize_update()
+        return self._S
+
+    @S.setter
+    def S(self, value: Any) -> None:
+        self._materialize_update()
+        self._S = value
+
+    @property
+    def SI(self) -> Any:
+        """filterpy's ``SI`` of the last update (materialised on access)."""
+        self._materialize_update()
+        return self._SI
+
+    @SI.setter
+    def SI(self, value: Any) -> None:
+        self._materialize_update()
+        self._SI = value
+
+    @property
+    def y(self) -> Any:
+        """filterpy's ``y`` of the last update (materialised on access)."""
+        self._materialize_update()
+        return self._y
+
+    @y.setter
+    def y(self, value: Any) -> None:
+        self._materialize_update()
+        self._y = value
+
+    @property
+    def z(self) -> Any:
+        """filterpy's ``z`` of the last update (materialised on access)."""
+        self._materialize_update()
+        return self._z
+
+    @z.setter
+    def z(self, value: Any) -> None:
+        self._materialize_update()
+        self._z = value
+
+    # ---------------------------------------------- F and Q of the last interval
+
+    @property
+    def F(self) -> NDArray[np.float64]:
+        """State transition of the last interval (11×11; set by :meth:`propagate`)."""
+        if self._fresh:
+            return self._fa[:, :DIM_X].copy()
+        return self._F
+
+    @F.setter
+    def F(self, value: Any) -> None:
+        self._materialize_fq()
+        self._F = value
+
+    @property
+    def Q(self) -> NDArray[np.float64]:
+        """Process noise of the last interval, G Σ_u Gᵀ + Q_b (computed on access)."""
+        if self._fresh:
+            g = self._fa[:, DIM_X:17]
+            q = (g * self._var_u) @ g.T
+            q[_DIAG] += self._pa_dt * self._q_bias_rate
+            return q
+        return self._Q
+
+    @Q.setter
+    def Q(self, value: Any) -> None:
+        self._materialize_fq()
+        self._Q = value
+
+    def _materialize_fq(self) -> None:
+        # Before F or Q is set by hand: freeze the other one at its current value.
+        if getattr(self, "_fresh", False):
+            f, q = self.F, self.Q
+            self._fresh = False
+            self._F, self._Q = f, q
+
+    def predict(self, u: Any = 0) -> None:
+        """filterpy's predict: :meth:`predict_x`, then P = F P Fᵀ + Q, then the prior saved.
+
+        After :meth:`propagate` has set F and Q for the interval, P = F P Fᵀ + Q
+        is evaluated as the single product Fa Pa Faᵀ (see ``__init__``), equal
+        to it to rounding; otherwise filterpy's own predict runs.
+        """
+        if not self._fresh:
+            super().predict(u)
+            return
+        self.predict_x(u)
+        pa = self._pa
+        pa[:DIM_X, :DIM_X] = self.P
+        fa = self._fa
+        self.P = (fa @ pa) @ fa.T
+        # The filter never writes x or P in place (reset_channel copies first),
+        # so the prior can share them.
+        self.x_prior = self.x
+        self.P_prior = self.P
+
     def predict_x(self, u: Any = 0) -> None:
         """Propagate x over one IMU interval by Heun's method (overrides filterpy's).
 
         Parameters
         ----------
         u : tuple (dt, imu_prev, imu)
-            Interval length (s) and the IMU samples at its start and end.
+            Interval length (s) and the IMU samples at its start and end; the
+            samples may also be given as (accel, gyro) lists of floats.
         """
         dt, prev, cur = u
-        x = self.x
-        k1 = self._derivative(x, prev.accel, prev.gyro)
-        k2 = self._derivative(x + dt * k1, cur.accel, cur.gyro)
-        x = x + 0.5 * dt * (k1 + k2)
-        x[IPHI] = _wrap(x[IPHI])
-        x[IPSI] = _wrap(x[IPSI])
-        self.x = x
+        pf, pw = (prev.accel, prev.gyro) if isinstance(prev, ImuSample) else prev
+        cf_, cw = (cur.accel, cur.gyro) if isinstance(cur, ImuSample) else cur
+        if isinstance(pf, np.ndarray):
+            pf, pw = pf.tolist(), pw.tolist()
+        if isinstance(cf_, np.ndarray):
+            cf_, cw = cf_.tolist(), cw.tolist()
+        x = self.x.tolist()
+        g0 = self._gravity
+        # ẋ(x, u) on floats, the operations of _derivative in its order (bit-identical).
+        z, w, phi, theta, psi, bax, bay, baz, bgx, bgy, bgz = x
+        sf, cf = math.sin(phi), math.cos(phi)
+        st, ct = math.sin(theta), math.cos(theta)
+        fx, fy, fz = pf[0] - bax, pf[1] - bay, pf[2] - baz
+        wx, wy, wz = pw[0] - bgx, pw[1] - bgy, pw[2] - bgz
+        a = sf * wy + cf * wz
+        k1 = (w, -st * fx + ct * sf * fy + ct * cf * fz + g0, wx + a * st / ct,
+              cf * wy - sf * wz, a / ct)
+        # x + dt k1 (the biases have zero derivative).
+        w2, phi2, theta2 = w + dt * k1[1], phi + dt * k1[2], theta + dt * k1[3]
+        sf, cf = math.sin(phi2), math.cos(phi2)
+        st, ct = math.sin(theta2), math.cos(theta2)
+        fx, fy, fz = cf_[0] - bax, cf_[1] - bay, cf_[2] - baz
+        wx, wy, wz = cw[0] - bgx, cw[1] - bgy, cw[2] - bgz
+        a = sf * wy + cf * wz
+        k2 = (w2, -st * fx + ct * sf * fy + ct * cf * fz + g0, wx + a * st / ct,
+              cf * wy - sf * wz, a / ct)
+        h = 0.5 * dt
+        x[0] = z + h * (k1[0] + k2[0])
+        x[1] = w + h * (k1[1] + k2[1])
+        x[2] = _wrap(phi + h * (k1[2] + k2[2]))
+        x[3] = theta + h * (k1[3] + k2[3])
+        x[4] = _wrap(psi + h * (k1[4] + k2[4]))
+        self.x = np.array(x)
 
     def propagate(self, t: float, imu: ImuSample) -> None:
         """The prediction step from the filter's time to ``t`` with the IMU sample at ``t``.
 
-        Sets ``F`` and ``Q`` for the interval, then calls filterpy's
-        :meth:`predict`, which calls :meth:`predict_x` and P = F P Fᵀ + Q.
+        Sets ``F`` and ``Q`` for the interval, then calls :meth:`predict`, which
+        calls :meth:`predict_x` and P = F P Fᵀ + Q.
 
         Parameters
         ----------
@@ -620,17 +934,76 @@ class NavigationEKF(ExtendedKalmanFilter):
         if not dt > 0.0:
             raise ValueError(f"EKF step at t = {t!r} s: time must advance (last {self.t!r} s)")
         prev = self._imu_prev
-        f_mean = 0.5 * (prev.accel + imu.accel)
-        w_mean = 0.5 * (prev.gyro + imu.gyro)
-        a, b = self._jacobians(self.x, f_mean, w_mean)
-        ad = dt * a
-        self.F = self._eye + ad + 0.5 * (ad @ ad)
-        g = dt * b + (0.5 * dt) * (ad @ b)
-        q = (g * self._var_u) @ g.T
-        # Bias random walks: diagonal, σ_bw² Δt.
-        q[_DIAG] += dt * self._q_bias_rate
-        self.Q = q
-        self.predict(u=(dt, prev, imu))
+        pu = self._prev_u
+        if pu is None or pu[0] is not prev:
+            pu = (prev, np.asarray(prev.accel, float).tolist(),
+                  np.asarray(prev.gyro, float).tolist())
+        pf, pw = pu[1], pu[2]
+        cf_ = np.asarray(imu.accel, float).tolist()
+        cw = np.asarray(imu.gyro, float).tolist()
+        # A = ∂ẋ/∂x at x and the interval's mean input, as in _jacobians; then
+        # F = I + Δt A + Δt²/2 A² and G' = F[:, 5:11] = −(Δt B + Δt²/2 A B)
+        # written out on the non-zero entries (A is zero below row 4, and the
+        # products run over rows 1-3 of A only).
+        x = self.x.tolist()
+        phi, theta = x[IPHI], x[ITHETA]
+        sf, cf = math.sin(phi), math.cos(phi)
+        st, ct = math.sin(theta), math.cos(theta)
+        tt, sec = st / ct, 1.0 / ct
+        fx = 0.5 * (pf[0] + cf_[0]) - x[5]
+        fy = 0.5 * (pf[1] + cf_[1]) - x[6]
+        fz = 0.5 * (pf[2] + cf_[2]) - x[7]
+        wy = 0.5 * (pw[1] + cw[1]) - x[9]
+        wz = 0.5 * (pw[2] + cw[2]) - x[10]
+        a = sf * wy + cf * wz
+        da = cf * wy - sf * wz
+        # dt·A, entry by entry (e_ij).
+        e12 = dt * (ct * cf * fy - ct * sf * fz)
+        e13 = dt * (-ct * fx - st * sf * fy - st * cf * fz)
+        e15, e16, e17 = dt * st, dt * -(ct * sf), dt * -(ct * cf)  # −k
+        e22, e23 = dt * (da * tt), dt * (a * sec * sec)
+        e28, e29, e2a = -dt, dt * -(sf * tt), dt * -(cf * tt)  # −T row 0
+        e32 = dt * -a
+        e39, e3a = dt * -cf, dt * sf  # −T row 1
+        e42, e43 = dt * (da * sec), dt * (a * tt * sec)
+        e49, e4a = dt * -(sf * sec), dt * -(cf * sec)  # −T row 2
+        # Rows 1-4 of (dt A)² on columns 2, 3, 8, 9, 10 (row 0 is dt × row 1 of dt A).
+        f02, f03 = 0.5 * (dt * e12), 0.5 * (dt * e13)
+        f05, f06, f07 = 0.5 * (dt * e15), 0.5 * (dt * e16), 0.5 * (dt * e17)
+        f12 = e12 + 0.5 * (e12 * e22 + e13 * e32)
+        f13 = e13 + 0.5 * (e12 * e23)
+        f18 = 0.5 * (e12 * e28)
+        f19 = 0.5 * (e12 * e29 + e13 * e39)
+        f1a = 0.5 * (e12 * e2a + e13 * e3a)
+        f22 = 1.0 + e22 + 0.5 * (e22 * e22 + e23 * e32)
+        f23 = e23 + 0.5 * (e22 * e23)
+        f28 = e28 + 0.5 * (e22 * e28)
+        f29 = e29 + 0.5 * (e22 * e29 + e23 * e39)
+        f2a = e2a + 0.5 * (e22 * e2a + e23 * e3a)
+        f32 = e32 + 0.5 * (e32 * e22)
+        f33 = 1.0 + 0.5 * (e32 * e23)
+        f38 = 0.5 * (e32 * e28)
+        f39 = e39 + 0.5 * (e32 * e29)
+        f3a = e3a + 0.5 * (e32 * e2a)
+        f42 = e42 + 0.5 * (e42 * e22 + e43 * e32)
+        f43 = e43 + 0.5 * (e42 * e23)
+        f48 = 0.5 * (e42 * e28)
+        f49 = e49 + 0.5 * (e42 * e29 + e43 * e39)
+        f4a = e4a + 0.5 * (e42 * e2a + e43 * e3a)
+        self._fa_flat[_FA_IDX] = (
+            dt, f02, f03, f05, f06, f07,
+            f12, f13, e15, e16, e17, f18, f19, f1a,
+            f22, f23, f28, f29, f2a,
+            f32, f33, f38, f39, f3a,
+            f42, f43, f48, f49, f4a,
+            f05, f06, f07, e15, e16, e17, f18, f19, f1a,
+            f28, f29, f2a, f38, f39, f3a, f48, f49, f4a,
+        )
+        if dt != self._pa_dt:
+            self._pa[17:, 17:] = np.diag(dt * self._q_bias_rate[5:])
+            self._pa_dt = dt
+        self._fresh = True
+        self.predict(u=(dt, (pf, pw), (cf_, cw)))
         theta = self.x[ITHETA]
         if not abs(theta) < _HALF_PI - PITCH_MARGIN:
             raise PitchSingularityError(
@@ -639,6 +1012,7 @@ class NavigationEKF(ExtendedKalmanFilter):
             )
         self.t = float(t)
         self._imu_prev = imu
+        self._prev_u = (imu, cf_, cw)
 
     # ------------------------------------------------------------ the updates
 
@@ -646,36 +1020,47 @@ class NavigationEKF(ExtendedKalmanFilter):
         self,
         t: float,
         sensor: str,
-        z: NDArray[np.float64],
-        hx: NDArray[np.float64],
-        h: NDArray[np.float64],
-        r: NDArray[np.float64],
+        z: Any,
+        hx: Any,
+        h: Any,
+        r: Any,
         angles: tuple[int, ...],
     ) -> UpdateRecord:
-        """Gate on the NIS, then fuse with filterpy's update (H, h(x) precomputed)."""
-        y = z - hx
-        for i in angles:
-            y[i] = _wrap(y[i])
-        s = h @ self.P @ h.T + r
-        dof = len(z)
-        # NIS yᵀ S⁻¹ y in closed form for the 1×1 and 2×2 cases (np.linalg.solve
-        # costs more than the whole gate for such sizes).
-        if dof == 1:
-            nis = float(y[0] * y[0] / s[0, 0])
+        """Gate on the NIS, then fuse (filterpy's EKF update equations, Joseph form).
+
+        Two forms: a scalar measurement of one state, h(x) = x[h] (``h`` an int;
+        ``z``, ``hx``, ``r`` floats), or a general one (``z``, ``hx`` arrays,
+        ``h`` the Jacobian, ``r`` the covariance).
+        """
+        if isinstance(h, int):
+            y = float(z) - hx
+            if angles:
+                y = _wrap(y)
+            s = float(self.P[h, h]) + r  # H P Hᵀ + R for H = e_hᵀ
+            dof = 1
+            nis = y * y / s
+            accepted = nis <= self._gate[1]
+            if accepted:
+                self._update_unit(h, float(z), y, s, r)
+            z0 = float(z)
         else:
-            det = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
-            nis = float(
-                (s[1, 1] * y[0] * y[0] - (s[0, 1] + s[1, 0]) * y[0] * y[1] + s[0, 0] * y[1] * y[1])
-                / det
-            )
-        accepted = nis <= self._gate[dof]
-        if accepted:
-            # filterpy recomputes S and K; H, h(x) and the wrapped residual are
-            # handed in as closures so the model is evaluated once.
-            self.update(z, lambda _x: h, lambda _x: hx, R=r, residual=lambda _a, _b: y)
-            self.x[IPHI] = _wrap(self.x[IPHI])
-            self.x[IPSI] = _wrap(self.x[IPSI])
-        rec = UpdateRecord(float(t), sensor, nis, dof, bool(accepted))
+            y = z - hx
+            for i in angles:
+                y[i] = _wrap(y[i])
+            pht = self.P @ h.T
+            s_mat = h @ pht + r
+            (s00, s01), (s10, s11) = s_mat.tolist()
+            y0, y1 = y.tolist()
+            dof = len(z)
+            # NIS yᵀ S⁻¹ y in closed form (np.linalg.solve costs more than the gate).
+            det = s00 * s11 - s01 * s10
+            nis = (s11 * y0 * y0 - (s01 + s10) * y0 * y1 + s00 * y1 * y1) / det
+            accepted = nis <= self._gate[dof]
+            if accepted:
+                si = np.array([[s11 / det, -s01 / det], [-s10 / det, s00 / det]])
+                self._update_general(z, y, h, r, pht, s_mat, si)
+            z0 = float(z[0])
+        rec = UpdateRecord(float(t), sensor, nis, dof, accepted)
         self.counts[sensor]["accepted" if accepted else "rejected"] += 1
         self.records.append(rec)
         if accepted:
@@ -683,8 +1068,69 @@ class NavigationEKF(ExtendedKalmanFilter):
         else:
             self._rejected_run[sensor] += 1
             if sensor != "tilt" and self._rejected_run[sensor] >= self.config.reset_after:
-                self.reset_channel(sensor, float(z[0]))
+                self.reset_channel(sensor, z0)
         return rec
+
+    def _wrap_x(self) -> None:
+        # Keep φ, ψ in (−π, π] after an update (x is a fresh array here).
+        x = self.x
+        phi, psi = x[IPHI], x[IPSI]
+        if not -_PI < phi <= _PI:
+            x[IPHI] = _wrap(float(phi))
+        if not -_PI < psi <= _PI:
+            x[IPSI] = _wrap(float(psi))
+
+    def _set_update_results(self, z: Any, y: Any, s: Any, si: Any) -> None:
+        # filterpy's bookkeeping after an update; S, SI, y, z built on access.
+        self._pending = (z, y, s, si)
+        self.x_post = self.x
+        self.P_post = self.P
+        self._log_likelihood = None
+        self._likelihood = None
+        self._mahalanobis = None
+
+    def _update_unit(self, i: int, z: float, y: float, s: float, r: float) -> None:
+        """filterpy's update for H = e_iᵀ, the same operations without the generic products.
+
+        P Hᵀ is column i of P and H P Hᵀ + R is P_ii + r; K = P Hᵀ S⁻¹,
+        x += K y, P = (I − K H) P (I − K H)ᵀ + K R Kᵀ (Joseph form), with
+        I − K H the identity whose column i is e_i − K.
+        """
+        p = self.P
+        si = 1.0 / s
+        k = p[:, i : i + 1] * si
+        kv = k[:, 0]
+        self.K = k
+        self.x = self.x + kv * y
+        i_kh = self._eye.copy()
+        i_kh[:, i] -= kv
+        self.P = (i_kh @ p) @ i_kh.T + (k * r) * k.T
+        self._wrap_x()
+        self._set_update_results(z, y, s, si)
+
+    def _update_general(
+        self, z: Any, y: Any, h: Any, r: Any, pht: Any, s: Any, si: Any
+    ) -> None:
+        """filterpy's update with S, S⁻¹ and P Hᵀ already computed (by the gate)."""
+        k = pht @ si
+        self.K = k
+        self.x = self.x + k @ y
+        i_kh = self._eye - k @ h
+        self.P = (i_kh @ self.P) @ i_kh.T + (k @ r) @ k.T
+        self._wrap_x()
+        self._set_update_results(z, y, s, si)
+
+    def _materialize_update(self) -> None:
+        pending = self.__dict__.get("_pending")
+        if pending is None:
+            return
+        self._pending = None
+        z, y, s, si = pending
+        if np.ndim(s) == 0:
+            self._z, self._y = np.array([z]), np.array([y])
+            self._S, self._SI = np.array([[s]]), np.array([[si]])
+        else:
+            self._z, self._y, self._S, self._SI = np.array(z), np.array(y), s, si
 
     def reset_channel(self, sensor: str, value: float) -> None:
         """Re-initialise the states a diverged sensor channel observes from its sample.
@@ -702,6 +1148,10 @@ class NavigationEKF(ExtendedKalmanFilter):
             The sample to re-initialise from (m or rad).
         """
         c = self.config
+        # Copies, never writes in place: the prior, posterior and the last
+        # Estimate may share the arrays.
+        self.x = self.x.copy()
+        self.P = self.P.copy()
         if sensor == "depth":
             idx = (IZ, IW, 7)
             var = (c.depth_noise**2, c.initial_heave_rate_std**2, c.initial_accel_bias_std**2)
@@ -733,10 +1183,7 @@ class NavigationEKF(ExtendedKalmanFilter):
         -------
         UpdateRecord
         """
-        z = np.array([float(depth)])
-        return self._gated_update(
-            t, "depth", z, self.x[IZ : IZ + 1].copy(), self._h_depth, self._r_depth, ()
-        )
+        return self._gated_update(t, "depth", depth, float(self.x[IZ]), IZ, self._r_depth_f, ())
 
     def update_heading(self, t: float, heading: float) -> UpdateRecord:
         """Fuse a heading sample: h(x) = ψ, R = σ_ψ², residual wrapped, gated.
@@ -752,9 +1199,8 @@ class NavigationEKF(ExtendedKalmanFilter):
         -------
         UpdateRecord
         """
-        z = np.array([float(heading)])
         return self._gated_update(
-            t, "heading", z, self.x[IPSI : IPSI + 1].copy(), self._h_heading, self._r_heading, (0,)
+            t, "heading", heading, float(self.x[IPSI]), IPSI, self._r_heading_f, (0,)
         )
 
     def update_tilt(self, t: float, accel: ArrayLike) -> UpdateRecord | None:
@@ -772,25 +1218,37 @@ class NavigationEKF(ExtendedKalmanFilter):
         UpdateRecord or None
             None when skipped because |‖f_m − b̂_a‖ − g| > ``tilt_accel_gate``.
         """
-        f = np.asarray(accel, dtype=float)
-        x = self.x
-        g0 = self.config.gravity
-        corrected = f - x[IBA]
-        if abs(math.sqrt(corrected @ corrected) - g0) > self.config.tilt_accel_gate:
+        f0, f1, f2 = np.asarray(accel, dtype=float).tolist()
+        x = self.x.tolist()
+        g0 = self._gravity
+        cx, cy, cz = f0 - x[5], f1 - x[6], f2 - x[7]
+        if abs(math.sqrt(cx * cx + cy * cy + cz * cz) - g0) > self.config.tilt_accel_gate:
             self.counts["tilt"]["skipped"] += 1
             return None
-        phi_m, theta_m, g_meas = _tilt(f[0], f[1], f[2])
+        phi_m, theta_m, gm = _tilt_f(f0, f1, f2)
         sf, cf = math.sin(x[IPHI]), math.cos(x[IPHI])
         st, ct = math.sin(x[ITHETA]), math.cos(x[ITHETA])
         # Predicted reading of a biased accelerometer at rest: −g Rᵀ e_z + b_a.
-        f_hat = (g0 * st + x[5], -g0 * ct * sf + x[6], -g0 * ct * cf + x[7])
-        phi_h, theta_h, g_hat = _tilt(*f_hat)
-        df = np.zeros((3, DIM_X))
-        df[:, IPHI] = (0.0, -g0 * ct * cf, g0 * ct * sf)
-        df[:, ITHETA] = (g0 * ct, g0 * st * sf, g0 * st * cf)
-        df[:, IBA] = _EYE3
-        h = g_hat @ df
-        r = self._var_a * (g_meas @ g_meas.T)
+        phi_h, theta_h, gh = _tilt_f(g0 * st + x[5], -g0 * ct * sf + x[6], -g0 * ct * cf + x[7])
+        # H = G_hat ∂f̂/∂x: the φ and θ columns, and G_hat itself on b_a.
+        d_phi = (0.0, -g0 * ct * cf, g0 * ct * sf)
+        d_theta = (g0 * ct, g0 * st * sf, g0 * st * cf)
+        h = np.zeros((2, DIM_X))
+        h.flat[_H_TILT_IDX] = (
+            gh[0] * d_phi[0] + gh[1] * d_phi[1] + gh[2] * d_phi[2],
+            gh[0] * d_theta[0] + gh[1] * d_theta[1] + gh[2] * d_theta[2],
+            gh[0], gh[1], gh[2],
+            gh[3] * d_phi[0] + gh[4] * d_phi[1] + gh[5] * d_phi[2],
+            gh[3] * d_theta[0] + gh[4] * d_theta[1] + gh[5] * d_theta[2],
+            gh[3], gh[4], gh[5],
+        )
+        # R = σ_a² G_m G_mᵀ.
+        va = self._var_a
+        r01 = va * (gm[0] * gm[3] + gm[1] * gm[4] + gm[2] * gm[5])
+        r = np.array([
+            [va * (gm[0] * gm[0] + gm[1] * gm[1] + gm[2] * gm[2]), r01],
+            [r01, va * (gm[3] * gm[3] + gm[4] * gm[4] + gm[5] * gm[5])],
+        ])
         return self._gated_update(
             t,
             "tilt",
@@ -877,7 +1335,10 @@ class NavigationEKF(ExtendedKalmanFilter):
             if self._imu_last is None:
                 raise ValueError(f"EKF step at t = {t!r} s: the first step needs an IMU sample")
             imu = self._imu_last
-        imu = ImuSample(np.asarray(imu.accel, dtype=float), np.asarray(imu.gyro, dtype=float))
+        a, g = imu.accel, imu.gyro
+        if not (type(a) is np.ndarray and type(g) is np.ndarray and a.dtype == np.float64
+                and g.dtype == np.float64):
+            imu = ImuSample(np.asarray(a, dtype=float), np.asarray(g, dtype=float))
         tilt_due = True
         if not self.initialized:
             self.initialize(t, imu, depth, mag)
@@ -921,34 +1382,14 @@ class NavigationEKF(ExtendedKalmanFilter):
         -------
         Estimate
         """
-        x = self.x.copy()
-        p = self.P.copy()
-        phi, theta = x[IPHI], x[ITHETA]
-        sf, cf = math.sin(phi), math.cos(phi)
-        st, ct = math.sin(theta), math.cos(theta)
-        t_mat = np.array(
-            [[1.0, sf * st / ct, cf * st / ct], [0.0, cf, -sf], [0.0, sf / ct, cf / ct]]
-        )
-        nan = math.nan
-        eta = np.array([nan, nan, x[IZ], phi, theta, x[IPSI]])
-        w = self._imu_last.gyro if self._imu_last is not None else np.zeros(3)
-        eta_dot = np.empty(6)
-        eta_dot[:2] = nan
-        eta_dot[2] = x[IW]
-        eta_dot[3:] = t_mat @ (w - x[IBG])
-        eta_cov = _NAN66.copy()
-        eta_cov[2:, 2:] = p[_ETA_IDX, _ETA_IDX.T]
-        eta_dot_cov = _NAN66.copy()
-        eta_dot_cov[2:, 2:] = 0.0
-        eta_dot_cov[2, 2] = p[IW, IW]
-        eta_dot_cov[3:, 3:] = t_mat @ (p[IBG, IBG] + self._var_g * _EYE3) @ t_mat.T
-        return Estimate(
-            t=float(self.t) if self.t is not None else nan,
-            eta=eta,
-            eta_dot=eta_dot,
-            eta_cov=eta_cov,
-            eta_dot_cov=eta_dot_cov,
-            x=x,
-            P=p,
-            updates=updates,
+        # Copies: the filter replaces x and P rather than writing them, but a
+        # caller may write into its own state. The rest is computed on access.
+        imu = self._imu_last
+        return Estimate._lazy(
+            float(self.t) if self.t is not None else math.nan,
+            self.x.copy(),
+            self.P.copy(),
+            None if imu is None else imu.gyro,
+            self._var_g,
+            updates,
         )

@@ -402,6 +402,19 @@ def _quantise(x: NDArray[np.float64], step: float) -> NDArray[np.float64]:
     return np.round(x / step) * step if step > 0.0 else x
 
 
+def _quantise_scalar(x: float, step: float) -> float:
+    """:func:`_quantise` of one float, bit-identical (half to even, signed zeros kept)."""
+    if not step > 0.0:
+        return x
+    r = x / step
+    if not math.isfinite(r):
+        return r * step
+    q = float(round(r))  # round() is half-to-even, as np.round
+    if q == 0.0:
+        q = math.copysign(0.0, r)  # np.round(-0.3) is -0.0
+    return q * step
+
+
 # ------------------------------------------------------------------------ signals
 
 
@@ -511,7 +524,35 @@ class _BiasedChannel:
         self._sigma = sigma
         self._walk_step = walk / math.sqrt(rate)  # σ_bw √Δt
         self._resolution = resolution
-        self.bias = np.array(bias, dtype=float)  # the bias of the *next* sample
+        # The bias of the *next* sample, as floats (the per-sample path works on floats).
+        self._bias = [float(b) for b in bias]
+
+    @property
+    def bias(self) -> NDArray[np.float64]:
+        """The bias of the next sample (a copy)."""
+        return np.array(self._bias)
+
+    @bias.setter
+    def bias(self, value: ArrayLike) -> None:
+        self._bias = [float(b) for b in np.asarray(value, dtype=float).reshape(3)]
+
+    def measure_one(self, ideal: Any) -> tuple[list[float], list[float]]:
+        """One sample from the three ideal values, on floats.
+
+        Bit-identical to :meth:`measure` with n = 1: the same six normals (one
+        ``standard_normal(6)`` draw is the row-major (1, 6) draw), and the same
+        IEEE operations in the same order (ideal + bias + σ w; bias + σ_bw √Δt w).
+        """
+        w = self._rng.standard_normal(6).tolist()
+        b0, b1, b2 = bias = self._bias
+        i0, i1, i2 = ideal
+        s, ws = self._sigma, self._walk_step
+        out = [i0 + b0 + s * w[0], i1 + b1 + s * w[1], i2 + b2 + s * w[2]]
+        self._bias = [b0 + ws * w[3], b1 + ws * w[4], b2 + ws * w[5]]
+        res = self._resolution
+        if res > 0.0:
+            out = [_quantise_scalar(v, res) for v in out]
+        return out, bias
 
     def measure(
         self, ideal: NDArray[np.float64]
@@ -521,13 +562,13 @@ class _BiasedChannel:
         # so n calls with n = 1 consume the stream exactly as one call with n.
         w = self._rng.standard_normal((n, 6))
         steps = np.empty((n + 1, 3))
-        steps[0] = self.bias
+        steps[0] = self._bias
         steps[1:] = self._walk_step * w[:, 3:]
         # Sequential cumsum: the same additions, in the same order, as a loop of
         # b += step, so block and sample-by-sample use are bit-identical.
         path = np.cumsum(steps, axis=0)
         bias = path[:n]
-        self.bias = path[n].copy()
+        self._bias = path[n].tolist()
         out = _quantise(ideal + bias + self._sigma * w[:, :3], self._resolution)
         return out, bias
 
@@ -568,8 +609,25 @@ class Imu:
             c.rate,
             c.accel_resolution,
         )
-        self.last_accel_bias = self._accel.bias.copy()
-        self.last_gyro_bias = self._gyro.bias.copy()
+        # The true biases of the last sample, as floats (arrays on access).
+        self._last_ba: Any = self._accel._bias
+        self._last_bg: Any = self._gyro._bias
+
+    @property
+    def last_accel_bias(self) -> NDArray[np.float64]:
+        """True accelerometer bias of the last sample, m/s² (before any: the initial one)."""
+        return np.array(self._last_ba, dtype=float)
+
+    @property
+    def last_gyro_bias(self) -> NDArray[np.float64]:
+        """True gyro bias of the last sample, rad/s (before any: the initial one)."""
+        return np.array(self._last_bg, dtype=float)
+
+    def measure_one(self, specific_force: Any, angular_rate: Any) -> ImuSample:
+        """:meth:`measure` on three-element sequences, bit-identical and cheaper."""
+        accel, self._last_ba = self._accel.measure_one(specific_force)
+        gyro, self._last_bg = self._gyro.measure_one(angular_rate)
+        return ImuSample(np.array(accel), np.array(gyro))
 
     def measure(self, specific_force: ArrayLike, angular_rate: ArrayLike) -> ImuSample:
         """One IMU sample from the ideal specific force and angular rate.
@@ -587,10 +645,11 @@ class Imu:
             The true biases of this sample are left in :attr:`last_accel_bias`
             and :attr:`last_gyro_bias`.
         """
-        s = self.measure_series(
-            np.asarray(specific_force, float)[None, :], np.asarray(angular_rate, float)[None, :]
-        )
-        return ImuSample(s.accel[0], s.gyro[0])
+        f = np.asarray(specific_force, dtype=float).reshape(-1)
+        w = np.asarray(angular_rate, dtype=float).reshape(-1)
+        if f.shape != (3,) or w.shape != (3,):
+            raise ValueError(f"specific_force {f.shape} and angular_rate {w.shape}: expected (3,)")
+        return self.measure_one(f.tolist(), w.tolist())
 
     def measure_series(self, specific_force: ArrayLike, angular_rate: ArrayLike) -> ImuSeries:
         """A block of consecutive samples; bit-identical to calling :meth:`measure` n times.
@@ -611,7 +670,7 @@ class Imu:
         accel, ba = self._accel.measure(f)
         gyro, bg = self._gyro.measure(w)
         if len(f):
-            self.last_accel_bias, self.last_gyro_bias = ba[-1].copy(), bg[-1].copy()
+            self._last_ba, self._last_bg = ba[-1].copy(), bg[-1].copy()
         return ImuSeries(accel, gyro, ba, bg)
 
 
@@ -643,7 +702,11 @@ class DepthSensor:
         float
             ``depth + offset + noise``, quantised if ``resolution > 0``, m.
         """
-        return float(self.measure_series(np.array([depth], dtype=float))[0])
+        c = self.config
+        # Bit-identical to measure_series on one value: a scalar draw is the
+        # stream's next normal, and (z + offset) + σ w in the same order.
+        v = float(depth) + c.offset + c.noise * self._rng.standard_normal()
+        return _quantise_scalar(v, c.resolution)
 
     def measure_series(self, depth: ArrayLike) -> NDArray[np.float64]:
         """Consecutive samples, bit-identical to repeated :meth:`measure` calls.
@@ -702,7 +765,14 @@ class Magnetometer:
         float
             Measured heading in (−π, π], rad.
         """
-        return float(self.measure_series(np.array([heading], dtype=float))[0])
+        c = self.config
+        hx, hy = c.hard_iron
+        noise = c.heading_noise * self._rng.standard_normal()
+        # numpy's ufuncs on a float, not math's: the same sin/cos/arctan2 as the
+        # series, which may differ from libm's in the last bit.
+        psi = float(heading)
+        raw = float(np.arctan2(np.sin(psi) - hy, np.cos(psi) + hx)) + c.heading_offset + noise
+        return raw if -math.pi < raw <= math.pi else float(wrap_angle(raw))
 
     def measure_series(self, heading: ArrayLike) -> NDArray[np.float64]:
         """Consecutive samples, bit-identical to repeated :meth:`measure` calls.
@@ -813,9 +883,11 @@ class SensorSuite:
         self.magnetometer = Magnetometer(config.magnetometer, seed)
         # Index of the last sample taken per sensor; −1 means none yet.
         self._last = {"imu": -1, "depth": -1, "magnetometer": -1}
+        self._rates = (config.imu.rate, config.depth.rate, config.magnetometer.rate)
 
     def _due(self, name: str, t: float, rate: float) -> bool:
-        k = int(_sample_index(t, rate))
+        # math.floor of the same float64 product and sum as _sample_index.
+        k = math.floor(t * rate + _SCHEDULE_EPS)
         if k > self._last[name]:
             self._last[name] = k
             return True
@@ -835,19 +907,33 @@ class SensorSuite:
         -------
         Measurements
         """
-        c = self.config
-        imu = (
-            self.imu.measure(signals.specific_force, signals.angular_rate)
-            if self._due("imu", t, c.imu.rate)
-            else None
-        )
-        depth = self.depth.measure(signals.depth) if self._due("depth", t, c.depth.rate) else None
-        mag = (
-            self.magnetometer.measure(signals.heading)
-            if self._due("magnetometer", t, c.magnetometer.rate)
-            else None
-        )
-        return Measurements(float(t), imu, depth, mag)
+        t = float(t)
+        last = self._last
+        # The schedule inline (see _due): this runs at the IMU rate in the loop.
+        k = math.floor(t * self._rates[0] + _SCHEDULE_EPS)
+        if k > last["imu"]:
+            last["imu"] = k
+            f, w = signals.specific_force, signals.angular_rate
+            if isinstance(f, np.ndarray):
+                f = f.tolist()
+            if isinstance(w, np.ndarray):
+                w = w.tolist()
+            imu = self.imu.measure_one(f, w)
+        else:
+            imu = None
+        k = math.floor(t * self._rates[1] + _SCHEDULE_EPS)
+        if k > last["depth"]:
+            last["depth"] = k
+            depth = self.depth.measure(signals.depth)
+        else:
+            depth = None
+        k = math.floor(t * self._rates[2] + _SCHEDULE_EPS)
+        if k > last["magnetometer"]:
+            last["magnetometer"] = k
+            mag = self.magnetometer.measure(signals.heading)
+        else:
+            mag = None
+        return Measurements(t, imu, depth, mag)
 
     def sample_series(
         self,
