@@ -223,8 +223,94 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - started
     _print_tables(results)
     paths = write_report(args.out, results)
+    from cosim.linear_compare import write_compare_linear
+
+    print("comparing the linear PID design with the co-simulation (satsta compare-linear)",
+          file=sys.stderr)
+    paths += write_compare_linear(args.out)
     print(f"\n{len(pairs)} runs in {elapsed:.1f} s; wrote {len(paths)} files to {args.out} "
-          f"(see {args.out / 'index.md'})")
+          f"(see {args.out / 'index.md'} and {args.out / 'compare_linear.md'})")
+    return 0
+
+
+def _loop_line(label: str, a) -> str:
+    gm = "inf" if np.isinf(a.upper_gain_margin) else f"{20 * np.log10(a.upper_gain_margin):.2f} dB"
+    lower = ("" if a.lower_gain_margin == 0.0
+             else f" (lower {20 * np.log10(a.lower_gain_margin):.2f} dB)")
+    return (f"  {label:<28} GM {gm}{lower}, "
+            f"PM {a.phase_margin:.2f} deg, SM {a.stability_margin:.3f}, "
+            f"bandwidth {a.bandwidth:.3f} rad/s, rise {a.rise_time:.3f} s, "
+            f"overshoot {a.overshoot:.1f} %, settling {a.settling_time:.3f} s")
+
+
+def _cmd_pid_design(args: argparse.Namespace) -> int:
+    import io
+    from types import SimpleNamespace
+
+    from cosim.files import write_bytes_atomic
+    from satsta import pid_design as pd
+
+    vehicle, inputs, _ = _load_design(args.vehicle, args.design)
+    channels = {"z": 2, "psi": 5}
+    bandwidth = inputs.pid_bandwidth.copy()
+    damping = inputs.pid_damping.copy()
+    for j in channels.values():  # the options set depth and yaw; the rest as in the file
+        if args.bandwidth is not None:
+            bandwidth[j] = args.bandwidth
+        if args.damping is not None:
+            damping[j] = args.damping
+    try:
+        gains = pd.pid_gains_for_laws(vehicle, bandwidth, damping)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    h = vehicle.control_period
+    print(f"PID of eq. (42) for {vehicle.name} by pole placement (satsta.pid_design): pair at "
+          f"w_n, zeta, real pole at -2 w_n, thruster lag {vehicle.thrusters[0].time_constant:g} s"
+          f" (free pole), controller period {h:g} s\n")
+    written = []
+    for name, j in channels.items():
+        cont = pd.law_loop(vehicle, gains, j, discrete=False)
+        disc = pd.law_loop(vehicle, gains, j)
+        nodelay = pd.law_loop(vehicle, gains, j, delay=False)
+        print(f"{name}: w_n = {bandwidth[j]:g} rad/s, zeta = {damping[j]:g}")
+        print(f"  Kp = {gains.kp[j]:.6g}, Ki = {gains.ki[j]:.6g}, Kd = {gains.kd[j]:.6g}")
+        poles = ", ".join(f"{p:.4g}" for p in sorted(cont.poles, key=lambda p: (abs(p), p.imag)))
+        print(f"  closed-loop poles (continuous): {poles}")
+        print(_loop_line("continuous:", cont))
+        print(_loop_line("discrete (ZOH + 1 delay):", disc))
+        print(_loop_line("discrete (ZOH, no delay):", nodelay))
+        try:
+            filt = pd.design_pid(vehicle, j, bandwidth[j], damping[j])
+            print("  with a derivative filter in the placement (design_pid):")
+            print("\n".join("  " + line for line in filt.summary().splitlines()[1:]))
+        except ValueError as exc:
+            print(f"  with a derivative filter in the placement: infeasible ({exc})")
+        print()
+        if args.out is not None:
+            args.out.mkdir(parents=True, exist_ok=True)
+            design = SimpleNamespace(continuous=cont, discrete=disc, bandwidth=bandwidth[j],
+                                     period=h, dof_name=name)
+            for kind, make in (("bode", pd.bode_figure), ("nyquist", pd.nyquist_figure),
+                               ("step", pd.step_figure)):
+                buf = io.BytesIO()
+                make(design).savefig(buf, format="png", dpi=120)
+                path = args.out / f"pid_{name}_{kind}.png"
+                write_bytes_atomic(path, buf.getvalue())
+                written.append(path)
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_compare_linear(args: argparse.Namespace) -> int:
+    from cosim.linear_compare import DEFAULT_OMEGAS, write_compare_linear
+    from satsta.laws import LAW_NAMES
+
+    progress = _Progress(1 + 2 * len(LAW_NAMES) * len(DEFAULT_OMEGAS))
+    paths = write_compare_linear(args.out, vehicle=args.vehicle, progress=progress.step)
+    print((args.out / "compare_linear.md").read_text())
+    for path in paths:
+        print(f"wrote {path}")
     return 0
 
 
@@ -327,7 +413,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     paper = sub.add_parser("paper", help="reproduce Tables 2 and 3 and the figures",
                            description="All shipped scenarios x four laws: Tables 2 and 3 "
-                           "beside the paper's values, one figure per scenario, every run.")
+                           "beside the paper's values, one figure per scenario, every run; "
+                           "and the figures of compare-linear.")
     paper.add_argument("--out", type=Path, default=Path("out/paper"),
                        help="output directory (default out/paper)")
     paper.add_argument("--estimator", choices=("none", "ekf"), default=None,
@@ -355,6 +442,37 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--vehicle", default="leonard", help="preset name or TOML path")
     design.add_argument("--design", default=None, help="gain-design TOML")
     design.set_defaults(func=_cmd_gains_design)
+
+    pid = sub.add_parser("pid", help="the linear PID design",
+                         description="Pole placement of the PID on the linearised channels.")
+    psub = pid.add_subparsers(dest="pid_command", required=True, metavar="ACTION")
+    pdesign = psub.add_parser(
+        "design", help="design the depth and yaw PID; print gains, margins, step information",
+        description="Place the poles of eq. (42)'s PID on the linearised depth and yaw "
+        "channels (with thruster lag) and print the gains, gain/phase/stability margins, "
+        "bandwidth and step information of the continuous and the sampled loop (ZOH and one "
+        "sample of computational delay); with --out, write Bode, Nyquist and step plots.")
+    pdesign.add_argument("--vehicle", default="leonard", help="preset name or TOML path")
+    pdesign.add_argument("--design", default=None, help="gain-design TOML (default: the "
+                         "vehicle's; its pid_bandwidth and pid_damping are the defaults)")
+    pdesign.add_argument("--bandwidth", type=float, default=None,
+                         help="w_n of the dominant pair, rad/s (depth and yaw)")
+    pdesign.add_argument("--damping", type=float, default=None,
+                         help="damping ratio zeta of the pair (depth and yaw)")
+    pdesign.add_argument("--out", type=Path, default=None, metavar="DIR",
+                         help="directory for the PNG plots")
+    pdesign.set_defaults(func=_cmd_pid_design)
+
+    cmp_lin = sub.add_parser(
+        "compare-linear", help="the linear PID design against the co-simulation",
+        description="FMU-derived against analytic linearisation; depth steps, linear "
+        "prediction against the co-simulated PID (small, and large with and without thrust "
+        "limits); disturbance-rejection frequency responses of the four laws against the "
+        "PID's predicted |G S|. Writes figures, compare_linear.md and compare_linear.json.")
+    cmp_lin.add_argument("--vehicle", default="leonard", help="preset name")
+    cmp_lin.add_argument("--out", type=Path, default=Path("out/compare-linear"), metavar="DIR",
+                         help="output directory (default out/compare-linear)")
+    cmp_lin.set_defaults(func=_cmd_compare_linear)
 
     fmu = sub.add_parser("fmu", help="the AUVPlant and AUVController FMUs",
                          description="Write, describe and validate the FMUs.")

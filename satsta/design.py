@@ -7,7 +7,8 @@ The inputs, per DOF (TOML files in ``satsta/presets/gains/``, named like the veh
   rate, in η̈ units (m/s², rad/s²): the uncertainty the design must reject;
 * ``k3`` — the leakage of eq. (12), 1/s;
 * ``margin`` — relative margin on the strict bounds of (29);
-* ``pid_bandwidth`` — ω of the PID's triple closed-loop pole, rad/s;
+* ``pid_bandwidth``, ``pid_damping`` — ω_n (rad/s) and ζ of the PID's dominant
+  closed-loop pair (:func:`satsta.pid_design.pid_gains_for_laws`);
 * ``asta_rate`` — the adaptive STA's adaptation rate, as a fraction of k1 per second;
 * ``asta_mu`` — its boundary layer μ of |σ| (m/s, rad/s): k1 grows while |σ| > μ.
 
@@ -19,9 +20,12 @@ Procedure:
 2. Adaptive STA: k1 starts at the designed K1 and adapts at ``asta_rate``·K1 per
    second (ω √(ζ/2) with ζ = 2, and η̄ the same rate); ε = 0.1 √L, and β makes
    eq. (41) give the designed K2 at the start; k1_min = K1/10; μ = ``asta_mu``.
-3. PID: the loop M̂ s³ + Kd s² + Kp s + Ki of eq. (42) on the decoupled axis with
-   the hover inertia m̂ (the diagonal of M̂) gets a triple pole at −ω:
-   Kd = 3ωm̂, Kp = 3ω²m̂, Ki = ω³m̂.
+3. PID: pole placement on each decoupled channel of the linearised vehicle
+   (:mod:`satsta.linear`: inertia M̂_jj, hover damping, restoring stiffness and
+   thruster lag) by :func:`satsta.pid_design.pid_gains_for_laws`: the loop
+   s a(s) + Kd s² + Kp s + Ki of eq. (42)'s PID (velocity measured, no
+   derivative filter) gets the pair s² + 2ζω_n s + ω_n² and a real pole at
+   −2ω_n; with the lag the fourth pole is the one the structure leaves free.
 """
 
 from __future__ import annotations
@@ -35,10 +39,12 @@ import numpy as np
 
 from satsta.gains import design_sta_gains, perturbation_bound
 from satsta.laws import AstaGains, PidGains, SatStaGains, StaGains
+from satsta.pid_design import pid_gains_for_laws
 from satsta.vehicle import PRESET_DIR, Vehicle
 
 GAINS_DIR = PRESET_DIR / "gains"
-_KEYS = ("gamma", "w_max", "w_dot_max", "k3", "pid_bandwidth", "asta_rate", "asta_mu")
+_KEYS = ("gamma", "w_max", "w_dot_max", "k3", "pid_bandwidth", "pid_damping", "asta_rate",
+         "asta_mu")
 
 
 class DesignError(ValueError):
@@ -54,6 +60,7 @@ class DesignInputs:
     w_dot_max: np.ndarray
     k3: np.ndarray
     pid_bandwidth: np.ndarray
+    pid_damping: np.ndarray
     asta_rate: np.ndarray
     asta_mu: np.ndarray
     margin: float = 0.1
@@ -88,8 +95,6 @@ def design_gains(vehicle: Vehicle, inputs: DesignInputs) -> dict[str, Any]:
     k1, k2 = np.asarray(sta.k1), np.asarray(sta.k2)
     epsilon = 0.1 * np.sqrt(L)
     rate = inputs.asta_rate * k1
-    m_hat = np.diag(vehicle.M)
-    w = inputs.pid_bandwidth
     return {
         "sat-sta": SatStaGains(
             gamma=inputs.gamma, k1=k1, k2=k2, k3=inputs.k3, delta=np.asarray(sta.delta)
@@ -106,5 +111,12 @@ def design_gains(vehicle: Vehicle, inputs: DesignInputs) -> dict[str, Any]:
             eta_bar=rate,
             k1_init=k1,
         ),
-        "pid": PidGains(kp=3.0 * w**2 * m_hat, ki=w**3 * m_hat, kd=3.0 * w * m_hat),
+        "pid": _pid_gains(vehicle, inputs),
     }
+
+
+def _pid_gains(vehicle: Vehicle, inputs: DesignInputs) -> PidGains:
+    try:
+        return pid_gains_for_laws(vehicle, inputs.pid_bandwidth, inputs.pid_damping)
+    except ValueError as exc:  # an infeasible placement is a bad design input
+        raise DesignError(f"PID design (pid_bandwidth, pid_damping): {exc}") from None
