@@ -612,6 +612,21 @@ def _tilt(fx: float, fy: float, fz: float) -> tuple[float, float, NDArray[np.flo
 _H_TILT_IDX = np.array([r * DIM_X + c for r in (0, 1) for c in (IPHI, ITHETA, 5, 6, 7)])
 
 
+def _last_update_attribute(name: str) -> property:
+    """filterpy's ``name`` of the last update, built only when something reads or sets it."""
+    private = f"_{name}"
+
+    def get(self: NavigationEKF) -> Any:
+        self._materialize_update()
+        return getattr(self, private)
+
+    def put(self: NavigationEKF, value: Any) -> None:
+        self._materialize_update()
+        setattr(self, private, value)
+
+    return property(get, put, doc=f"filterpy's ``{name}`` of the last update (built on access).")
+
+
 class NavigationEKF(ExtendedKalmanFilter):
     """Depth / attitude / bias navigation filter on filterpy's ExtendedKalmanFilter.
 
@@ -764,49 +779,10 @@ class NavigationEKF(ExtendedKalmanFilter):
 
     # ------------------------------------- filterpy results of the last update
 
-    @property
-    def S(self) -> Any:
-        """filterpy's ``S`` of the last update (materialised on access)."""
-        self._materialize_update()
-        return self._S
-
-    @S.setter
-    def S(self, value: Any) -> None:
-        self._materialize_update()
-        self._S = value
-
-    @property
-    def SI(self) -> Any:
-        """filterpy's ``SI`` of the last update (materialised on access)."""
-        self._materialize_update()
-        return self._SI
-
-    @SI.setter
-    def SI(self, value: Any) -> None:
-        self._materialize_update()
-        self._SI = value
-
-    @property
-    def y(self) -> Any:
-        """filterpy's ``y`` of the last update (materialised on access)."""
-        self._materialize_update()
-        return self._y
-
-    @y.setter
-    def y(self, value: Any) -> None:
-        self._materialize_update()
-        self._y = value
-
-    @property
-    def z(self) -> Any:
-        """filterpy's ``z`` of the last update (materialised on access)."""
-        self._materialize_update()
-        return self._z
-
-    @z.setter
-    def z(self, value: Any) -> None:
-        self._materialize_update()
-        self._z = value
+    S = _last_update_attribute("S")
+    SI = _last_update_attribute("SI")
+    y = _last_update_attribute("y")
+    z = _last_update_attribute("z")
 
     # ---------------------------------------------- F and Q of the last interval
 
