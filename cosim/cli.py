@@ -7,6 +7,8 @@ User mistakes (a bad preset name, a bad gain, an unreadable file) print one line
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
+import multiprocessing
 import sys
 import time
 from collections.abc import Sequence
@@ -211,6 +213,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _write_compare_linear(out: Path) -> list[Path]:
+    from cosim.linear_compare import write_compare_linear
+
+    return write_compare_linear(out)
+
+
 def _cmd_paper(args: argparse.Namespace) -> int:
     from cosim.report import write_report
     from cosim.scenario import scenario_names
@@ -218,16 +226,21 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
     scenarios = [_scenario(n) for n in scenario_names()]
     pairs = [(s, law) for s in scenarios for law in LAW_NAMES]
-    started = time.perf_counter()
-    results = _run_many(pairs, _Progress(len(pairs)), args.estimator)
-    elapsed = time.perf_counter() - started
-    _print_tables(results)
-    paths = write_report(args.out, results)
-    from cosim.linear_compare import write_compare_linear
-
-    print("comparing the linear PID design with the co-simulation (satsta compare-linear)",
-          file=sys.stderr)
-    paths += write_compare_linear(args.out)
+    args.out.mkdir(parents=True, exist_ok=True)
+    # The linear comparison (satsta compare-linear) is independent of the campaign:
+    # it runs in a second process on the second core meanwhile.
+    with concurrent.futures.ProcessPoolExecutor(
+        max_workers=1, mp_context=multiprocessing.get_context("spawn")
+    ) as pool:
+        linear = pool.submit(_write_compare_linear, args.out)
+        started = time.perf_counter()
+        results = _run_many(pairs, _Progress(len(pairs)), args.estimator)
+        elapsed = time.perf_counter() - started
+        _print_tables(results)
+        paths = write_report(args.out, results)
+        if not linear.done():
+            print("waiting for the linear comparison (satsta compare-linear)", file=sys.stderr)
+        paths += linear.result()
     print(f"\n{len(pairs)} runs in {elapsed:.1f} s; wrote {len(paths)} files to {args.out} "
           f"(see {args.out / 'index.md'} and {args.out / 'compare_linear.md'})")
     return 0

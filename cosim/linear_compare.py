@@ -430,7 +430,7 @@ class StepReference:
 class SineDisturbance:
     """A body wrench ``wrench`` sin(ω (t − start)) from ``start`` on.
 
-    Duck-types :class:`cosim.scenario.Push` (``value(t)`` times ``wrench``).
+    Duck-types :class:`cosim.scenario.Push` (``values(t)`` times ``wrench``).
     """
 
     omega: float
@@ -439,7 +439,12 @@ class SineDisturbance:
 
     def value(self, t: float) -> float:
         """The profile sin(ω (t − start)), 0 before ``start``."""
-        return math.sin(self.omega * (t - self.start)) if t >= self.start else 0.0
+        return float(self.values(np.array([t]))[0])
+
+    def values(self, t: np.ndarray) -> np.ndarray:
+        """The profile at each time of ``t``."""
+        t = np.asarray(t, dtype=float)
+        return np.where(t >= self.start, np.sin(self.omega * (t - self.start)), 0.0)
 
 
 def hover_scenario(

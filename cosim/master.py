@@ -19,6 +19,7 @@ previous macro step, so a controller's command reaches the plant one step late.
 from __future__ import annotations
 
 import ctypes
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -121,6 +122,17 @@ class CosimResult:
         return np.column_stack([self[f"{prefix}[{i}]"] for i in range(1, count + 1)])
 
 
+@functools.lru_cache(maxsize=16)
+def _unpacked(path: str, mtime_ns: int, size: int) -> tuple[Any, str]:
+    """The model description and the unpacked directory of an FMU file, once per version.
+
+    Unpacking and parsing cost ~40 ms per FMU; a campaign builds a system per run.
+    The file's time and size are part of the key, so a rebuilt FMU is read again.
+    """
+    del mtime_ns, size  # only part of the cache key
+    return read_model_description(path), extract(path)
+
+
 class _Fmu:
     """One FMU instance with its value references and ctypes buffers resolved once."""
 
@@ -131,9 +143,9 @@ class _Fmu:
         path = Path(block.fmu)
         if not path.is_file():
             raise FileNotFoundError(f"{block.name}: no such FMU {path}")
-        self.md = read_model_description(str(path))
+        stat = path.stat()
+        self.md, self.unzipdir = _unpacked(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
         self.vars = {v.name: v for v in self.md.modelVariables}
-        self.unzipdir = extract(str(path))
         self.slave = FMU2Slave(
             guid=self.md.guid,
             unzipDirectory=self.unzipdir,

@@ -88,7 +88,7 @@ def build_system(
     n = round(s.duration / h)
     grid = np.arange(n + 1) * h
     eta_d, eta_d_dot, eta_d_ddot = traj.evaluate(grid)
-    pushes = np.array([s.disturbance(t) for t in grid]) if s.pushes else np.zeros((n + 1, 6))
+    pushes = s.disturbance_table(grid)
     table = np.hstack([eta_d, eta_d_dot, eta_d_ddot, pushes])
 
     def reference(t: float, _inputs: np.ndarray, out: np.ndarray) -> None:

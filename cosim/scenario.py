@@ -45,12 +45,16 @@ class Push:
 
     def value(self, t: float) -> float:
         """The push's profile (0..1) at time t."""
-        s = (t - self.start) / self.duration
+        return float(self.values(np.array([t]))[0])
+
+    def values(self, t: np.ndarray) -> np.ndarray:
+        """The push's profile (0..1) at each time of ``t``."""
+        s = (np.asarray(t, dtype=float) - self.start) / self.duration
         # the tolerance keeps a push from lasting one step longer through rounding
         # (8.6 - 8.0 = 0.5999999999999996 < 0.6)
-        if s < 0.0 or s >= 1.0 - 1e-9:
-            return 0.0
-        return math.sin(math.pi * s) if self.shape == "half-sine" else 1.0
+        on = (s >= 0.0) & (s < 1.0 - 1e-9)
+        shape = np.sin(np.pi * s) if self.shape == "half-sine" else np.ones_like(s)
+        return np.where(on, shape, 0.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,11 +85,13 @@ class Scenario:
 
     def disturbance(self, t: float) -> np.ndarray:
         """The body wrench of the pushes at time t."""
-        w = np.zeros(6)
+        return self.disturbance_table(np.array([t]))[0]
+
+    def disturbance_table(self, t: np.ndarray) -> np.ndarray:
+        """The body wrench of the pushes at each time of ``t``, shape (len(t), 6)."""
+        w = np.zeros((len(t), 6))
         for p in self.pushes:
-            k = p.value(t)
-            if k:
-                w += k * p.wrench
+            w += p.values(t)[:, None] * p.wrench
         return w
 
 
