@@ -95,7 +95,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
 
-from estimation.sensors import ImuSample, SensorConfig
+from estimation.sensors import ImuSample, SensorConfig, config_from_mapping
 from satsta.angles import wrap_angle
 from satsta.kinematics import PITCH_MARGIN, PitchSingularityError
 
@@ -343,12 +343,7 @@ class EkfConfig:
         ValueError
             For an unknown key or an invalid value, naming ``where.key``.
         """
-        data = {} if data is None else data
-        known = {f.name for f in fields(cls)} - {"where"}
-        for key in data:
-            if key not in known:
-                raise ValueError(f"{where}.{key}: unknown key; expected one of {sorted(known)}")
-        return cls(**dict(data), where=where)
+        return config_from_mapping(cls, data, where)
 
 
 # ----------------------------------------------------------------------- outputs

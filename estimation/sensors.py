@@ -177,7 +177,8 @@ def _check_fields(obj: Any, where: str) -> None:
         object.__setattr__(obj, f.name, norm)
 
 
-def _from_mapping(cls: type, data: Any, where: str) -> Any:
+def config_from_mapping(cls: type, data: Any, where: str) -> Any:
+    """The config dataclass ``cls`` from a TOML-like table; errors name ``where.key``."""
     if data is None:
         return cls(where=where)
     if not isinstance(data, Mapping):
@@ -359,7 +360,7 @@ class SensorConfig:
                 raise ValueError(f"{where}.{key}: unknown key; expected one of {sorted(tables)}")
         return cls(
             **{
-                name: _from_mapping(kind, data.get(name), f"{where}.{name}")
+                name: config_from_mapping(kind, data.get(name), f"{where}.{name}")
                 for name, kind in tables.items()
             }
         )

@@ -257,17 +257,6 @@ static void asta(LawController *c, const double sigma[6], double u[6])
     }
 }
 
-static void mat6_vec(const double a[6][6], const double x[6], double out[6])
-{
-    int i, k;
-    for (i = 0; i < 6; ++i) {
-        double s = 0.0;
-        for (k = 0; k < 6; ++k) {
-            s += a[i][k] * x[k];
-        }
-        out[i] = s;
-    }
-}
 
 static int check_input(const char *name, const double x[6], char *msg, size_t n)
 {
@@ -302,7 +291,7 @@ int laws_sample(LawController *c, const double eta[6], const double eta_dot[6],
         vehicle_check_pitch(eta[4], msg, n);
         return LAW_ERR_PITCH;
     }
-    mat6_vec((const double(*)[6])j_inv, eta_dot, nu); /* nu = J^-1 eta_dot */
+    vehicle_mat6_vec((const double(*)[6])j_inv, eta_dot, nu); /* nu = J^-1 eta_dot */
     if (vehicle_earth_terms(&c->vehicle, eta, nu, &t) != VEH_OK) {
         vehicle_check_pitch(eta[4], msg, n);
         return LAW_ERR_PITCH;
@@ -326,8 +315,8 @@ int laws_sample(LawController *c, const double eta[6], const double eta_dot[6],
         const double *kp = c->gains.value[LAW_GAIN_KP];
         const double *ki = c->gains.value[LAW_GAIN_KI];
         const double *kd = c->gains.value[LAW_GAIN_KD];
-        mat6_vec((const double(*)[6])t.M, eta_d_ddot, v1);
-        mat6_vec((const double(*)[6])cd, eta_d_dot, v2);
+        vehicle_mat6_vec((const double(*)[6])t.M, eta_d_ddot, v1);
+        vehicle_mat6_vec((const double(*)[6])cd, eta_d_dot, v2);
         for (i = 0; i < 6; ++i) {
             tau_eta[i] = v1[i] + v2[i] + kp[i] * e[i] + ki[i] * c->integral[i] + kd[i] * e_dot[i];
         }
@@ -356,8 +345,8 @@ int laws_sample(LawController *c, const double eta[6], const double eta_dot[6],
         for (i = 0; i < 6; ++i) {
             a[i] = c->mask[i] ? eta_d_ddot[i] + gamma[i] * e_dot[i] - u[i] : 0.0;
         }
-        mat6_vec((const double(*)[6])t.M, a, v1);
-        mat6_vec((const double(*)[6])cd, eta_dot, v2);
+        vehicle_mat6_vec((const double(*)[6])t.M, a, v1);
+        vehicle_mat6_vec((const double(*)[6])cd, eta_dot, v2);
         for (i = 0; i < 6; ++i) {
             tau_eta[i] = v1[i] + v2[i] + t.g[i];
         }

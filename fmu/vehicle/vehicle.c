@@ -209,7 +209,7 @@ static void mat6_tmul(const double a[6][6], const double b[6][6], double out[6][
     }
 }
 
-static void mat6_vec(const double a[6][6], const double x[6], double out[6])
+void vehicle_mat6_vec(const double a[6][6], const double x[6], double out[6])
 {
     int i, k;
     for (i = 0; i < 6; ++i) {
@@ -636,7 +636,7 @@ int vehicle_eta_dot(const double eta[6], const double nu[6], double eta_dot[6])
     if (vehicle_jacobian(eta, j) != VEH_OK) {
         return VEH_ERR_PITCH;
     }
-    mat6_vec(CM6(j), nu, eta_dot);
+    vehicle_mat6_vec(CM6(j), nu, eta_dot);
     return VEH_OK;
 }
 
@@ -827,7 +827,7 @@ static void body_acceleration_g(const VehicleModel *v, const double r[3][3], con
     int i;
     if (!has_current(current)) {
         vehicle_coriolis(v, nu, c);
-        mat6_vec(CM6(c), nu, cn);
+        vehicle_mat6_vec(CM6(c), nu, cn);
         for (i = 0; i < 6; ++i) {
             rhs[i] = tau[i] - cn[i] -
                      (v->p.linear_damping[i] + v->p.quadratic_damping[i] * fabs(nu[i])) * nu[i];
@@ -861,10 +861,10 @@ static void body_acceleration_g(const VehicleModel *v, const double r[3][3], con
             }
         }
         vehicle_coriolis_of(v->M_RB, nu, c); /* C_RB(nu) */
-        mat6_vec(CM6(c), nu, cn);
+        vehicle_mat6_vec(CM6(c), nu, cn);
         vehicle_coriolis_of(CM6(m_a), nu_r, c_a); /* C_A(nu_r) */
-        mat6_vec(CM6(c_a), nu_r, ca_n);
-        mat6_vec(CM6(m_a), nu_c_dot, ma_c);
+        vehicle_mat6_vec(CM6(c_a), nu_r, ca_n);
+        vehicle_mat6_vec(CM6(m_a), nu_c_dot, ma_c);
         for (i = 0; i < 6; ++i) {
             rhs[i] = tau[i] - cn[i] - ca_n[i] -
                      (v->p.linear_damping[i] + v->p.quadratic_damping[i] * fabs(nu_r[i])) *
@@ -878,7 +878,7 @@ static void body_acceleration_g(const VehicleModel *v, const double r[3][3], con
             rhs[i] += w[i];
         }
     }
-    mat6_vec(v->M_inv, rhs, nu_dot);
+    vehicle_mat6_vec(v->M_inv, rhs, nu_dot);
 }
 
 void vehicle_body_acceleration(const VehicleModel *v, const double eta[6], const double nu[6],
@@ -1311,7 +1311,7 @@ int vehicle_rates(const VehicleModel *v, const double eta[6], const double nu[6]
     rotation_sc(cf, sf, ct, st, cp, sp, r);
     euler_rate_sc(cf, sf, ct, tan(eta[4]), t);
     block_diag(CM3(r), CM3(t), j);
-    mat6_vec(CM6(j), nu, eta_dot);
+    vehicle_mat6_vec(CM6(j), nu, eta_dot);
     restoring_k(v, r[2], g);
     body_acceleration_g(v, CM3(r), nu, tau, w, current, g, nu_dot);
     return VEH_OK;
