@@ -162,13 +162,13 @@ def _print_tables(results) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    import io
 
     from cosim.files import write_bytes_atomic
     from cosim.report import (
         estimate_figure,
         has_estimates,
         metrics,
+        png_bytes,
         scenario_figure,
         write_metrics_json,
         write_run_csv,
@@ -190,9 +190,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         if has_estimates(run):
             figures[out / f"{s.name}_{law}_estimate.png"] = estimate_figure(run)
         for path, fig in figures.items():
-            buf = io.BytesIO()
-            fig.savefig(buf, format="png", dpi=120)
-            write_bytes_atomic(path, buf.getvalue())
+            write_bytes_atomic(path, png_bytes(fig))
             written.append(path)
     for p in written:
         print(f"wrote {p}")
@@ -257,10 +255,10 @@ def _loop_line(label: str, a) -> str:
 
 
 def _cmd_pid_design(args: argparse.Namespace) -> int:
-    import io
     from types import SimpleNamespace
 
     from cosim.files import write_bytes_atomic
+    from cosim.report import png_bytes
     from satsta import pid_design as pd
 
     vehicle, inputs, _ = _load_design(args.vehicle, args.design)
@@ -305,10 +303,8 @@ def _cmd_pid_design(args: argparse.Namespace) -> int:
                                      period=h, dof_name=name)
             for kind, make in (("bode", pd.bode_figure), ("nyquist", pd.nyquist_figure),
                                ("step", pd.step_figure)):
-                buf = io.BytesIO()
-                make(design).savefig(buf, format="png", dpi=120)
                 path = args.out / f"pid_{name}_{kind}.png"
-                write_bytes_atomic(path, buf.getvalue())
+                write_bytes_atomic(path, png_bytes(make(design)))
                 written.append(path)
     for path in written:
         print(f"wrote {path}")

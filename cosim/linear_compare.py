@@ -70,7 +70,6 @@ of the sampled loop and the 10 ms hold of the disturbance are neglected: below
 from __future__ import annotations
 
 import dataclasses
-import io
 import json
 import math
 from collections.abc import Callable, Sequence
@@ -927,12 +926,6 @@ def frequency_figure(comp: FrequencyComparison) -> Figure:
     return fig
 
 
-def _png(fig: Figure) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120)
-    return buf.getvalue()
-
-
 def step_table(comps: Sequence[StepComparison]) -> str:
     """Markdown: overshoot and settling time, linear against co-simulation."""
     lines = ["| step | run | overshoot (%) | settling 2 % (s) | rise (s) | peak thrust (N) |",
@@ -1005,9 +998,11 @@ def write_compare_linear(
         write_bytes_atomic(out / name, data)
         paths.append(out / name)
 
-    put("compare_linear_step.png", _png(step_figure(steps)))
+    from cosim.report import png_bytes
+
+    put("compare_linear_step.png", png_bytes(step_figure(steps)))
     for dof, comp in freq.items():
-        put(f"compare_linear_freq_{dof}.png", _png(frequency_figure(comp)))
+        put(f"compare_linear_freq_{dof}.png", png_bytes(frequency_figure(comp)))
     md = [f"# Linear PID design against the co-simulation ({v.name})", "",
           "## FMU-derived linearisation (hover, 0.5 m, with thruster lag)", "",
           "| channel | coefficient | analytic | FMU | relative difference |",

@@ -53,6 +53,7 @@ __all__ = [
     "has_estimates",
     "metrics",
     "paper_values",
+    "png_bytes",
     "scenario_figure",
     "table2_markdown",
     "table3_markdown",
@@ -686,7 +687,8 @@ def _figure_title(scenario: str) -> str:
     return _FIGURE_TITLES.get(scenario, f"Scenario: {scenario}")
 
 
-def _png(fig: Figure) -> bytes:
+def png_bytes(fig: Figure) -> bytes:
+    """The figure as PNG bytes at :data:`FIGURE_DPI`, ready for an atomic write."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=FIGURE_DPI)
     return buf.getvalue()
@@ -881,7 +883,7 @@ def write_report(out_dir: Path | str, results: Results) -> list[Path]:
         "metrics.json": _metrics_json(all_metrics, runs),
     }
     # Look scenario_figure up at call time (module global) so that it can be replaced.
-    figures = {f"{s}.png": _png(scenario_figure(runs[s], _figure_title(s))) for s in scenarios}
+    figures = {f"{s}.png": png_bytes(scenario_figure(runs[s], _figure_title(s))) for s in scenarios}
     for s in scenarios:
         for law in _law_order(list(runs[s])):
             if has_estimates(runs[s][law]):
@@ -889,7 +891,7 @@ def write_report(out_dir: Path | str, results: Results) -> list[Path]:
                 if name.casefold() in {n.casefold() for n in figures}:
                     raise ValueError(f"the estimate figure of run {s}/{law} would overwrite "
                                      f"the figure {name}")
-                figures[name] = _png(estimate_figure(runs[s][law]))
+                figures[name] = png_bytes(estimate_figure(runs[s][law]))
 
     (out / "runs").mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
