@@ -27,3 +27,9 @@ if(NOT EXISTS "${FMI2_INCLUDE_DIR}/fmi2Functions.h")
 endif()
 
 add_subdirectory(fmu)
+
+# The co-simulation master's step loop (cosim/native), loaded by cosim.stepper.
+add_library(cosim_stepper MODULE cosim/native/stepper.c)
+set_target_properties(cosim_stepper PROPERTIES PREFIX "" OUTPUT_NAME "_stepper")
+target_compile_options(cosim_stepper PRIVATE -Wall -Wextra -Werror -pedantic)
+install(TARGETS cosim_stepper LIBRARY DESTINATION cosim)

@@ -10,18 +10,15 @@ Every time is the best of a few repeats of :func:`time.perf_counter` intervals.
    the system (reading and unpacking the FMUs) plus running it; also the run alone.
 2. Master overhead per communication step, two ways:
 
-   a. *FMI-call share.* The same built system is run alternately plain and with every raw
-      FMI function the master calls (fmi2SetReal, fmi2DoStep, fmi2GetReal, ...) wrapped in
-      a timer, and the reference block's function too (best of each). Overhead = (plain
-      run time − time inside the FMI calls − time inside the reference block) / number of
-      communication steps. The time inside an FMI call includes ctypes' argument passing
-      (the arguments are ready-made ctypes objects); the timer's own cost is calibrated
-      and subtracted.
-   b. *No-op blocks.* The same system with the two FMUs replaced by Python blocks of the
-      same shape (the FMUs' inputs, outputs, steps and recording, ``fn`` doing nothing)
-      and a no-op reference block: what the master costs when the blocks cost nothing
-      (the Python-block path: one Python call and one fancy-index gather per block step,
-      in place of the FMU path's np.take and three ctypes calls).
+   a. *FMI-call share.* The same built system is run alternately plain and with the C step
+      loop clocking every block step it makes through the FMI functions (fmi2SetReal,
+      fmi2DoStep, fmi2GetReal; ``Cosimulation.run(timing=True)``). Overhead = (timed run
+      − time inside the FMI calls) / number of communication steps: the loop itself, the
+      reference table, the input gathers and the recording.
+   b. *No-op Python blocks.* The same system with the two FMUs and the reference table
+      replaced by Python blocks of the same shape (inputs, outputs, steps and recording,
+      ``fn`` doing nothing): the cost of the Python-block path, one callback from the C
+      loop into Python and one fancy-index gather per block step.
 
 3. ``satsta paper`` (5 scenarios x 4 laws): in-process, ``cosim.cli.main`` with the
    simulation (``_run_many``), the report writing (``write_report``; inside it the figures
@@ -112,71 +109,21 @@ def bench_one_run(s: Scenario, repeat: int) -> dict[str, float]:
 # ------------------------------------------------------------------- 2. master overhead
 
 
-class _Timer:
-    """Accumulates the time spent inside wrapped callables."""
-
-    def __init__(self) -> None:
-        self.total = 0.0
-        self.calls = 0
-
-    def wrap(self, fn: Callable) -> Callable:
-        clock = time.perf_counter
-
-        def timed(*args):
-            t0 = clock()
-            out = fn(*args)
-            self.total += clock() - t0
-            self.calls += 1
-            return out
-
-        return timed
-
-
-def _timer_floor(n: int = 200_000) -> float:
-    """What a wrapped call of an empty function adds to the measured interval, s."""
-    clock = time.perf_counter
-    best = math.inf
-    for _ in range(5):
-        acc = 0.0
-        for _ in range(n):
-            t0 = clock()
-            acc += clock() - t0
-        best = min(best, acc / n)
-    return best
-
-
 def bench_overhead(s: Scenario, repeat: int) -> dict[str, float]:
     n_steps = round(s.duration / s.communication_step)
     sim = build_system(s, LAW, record=RECORD)
-    fmus = [f for f in sim._fmus if f is not None]
-    originals = [f.fns for f in fmus]
-    ref_block = sim.blocks[0]
-    ref_fn = ref_block.fn
-    floor = _timer_floor()
-    plain, shares = [], []
-    # a. plain runs interleaved with runs that time the FMI calls and the reference block
-    try:
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            sim.run(s.duration)
-            plain.append(time.perf_counter() - t0)
-            fmi, ref = _Timer(), _Timer()
-            for f, fns in zip(fmus, originals, strict=True):
-                f.fns = {name: fmi.wrap(fn) for name, fn in fns.items()}
-            ref_block.fn = ref.wrap(ref_fn)
-            sim.run(s.duration)
-            shares.append((fmi.total - fmi.calls * floor + ref.total - ref.calls * floor,
-                           fmi.total - fmi.calls * floor, fmi.calls, ref.total - ref.calls * floor))
-            for f, fns in zip(fmus, originals, strict=True):
-                f.fns = fns
-            ref_block.fn = ref_fn
-    finally:
-        for f, fns in zip(fmus, originals, strict=True):
-            f.fns = fns
-        ref_block.fn = ref_fn
+    plain, inside = [], []
+    # a. plain runs interleaved with runs in which the C loop clocks its FMI calls
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        sim.run(s.duration)
+        plain.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        sim.run(s.duration, timing=True)
+        inside.append((time.perf_counter() - t0, sim.fmi_seconds))
     t_plain = min(plain)
-    _, t_fmi, fmi_calls, t_ref = min(shares)
-    overhead_a = (t_plain - t_fmi - t_ref) / n_steps
+    t_timed, t_fmi = min(inside)
+    overhead_a = (t_timed - t_fmi) / n_steps
 
     # b. the same shape with no-op blocks
     def noop(_t, _inputs, _outputs) -> None:
@@ -196,8 +143,7 @@ def bench_overhead(s: Scenario, repeat: int) -> dict[str, float]:
              + [Connection(f"ref.{n}", f"plant.{n}") for n in W_OUT])
     dummy = Cosimulation(blocks, conns, record=RECORD)
     t_noop, _ = best_of(lambda: dummy.run(s.duration), repeat)
-    return {"steps": n_steps, "plain_s": t_plain, "fmi_s": t_fmi, "fmi_calls": fmi_calls,
-            "ref_s": t_ref, "timer_floor_ns": floor * 1e9,
+    return {"steps": n_steps, "plain_s": t_plain, "timed_s": t_timed, "fmi_s": t_fmi,
             "overhead_a_us": overhead_a * 1e6, "noop_s": t_noop,
             "overhead_b_us": t_noop / n_steps * 1e6}
 
@@ -379,13 +325,13 @@ def main(argv: list[str] | None = None) -> int:
     ov = bench_overhead(s, args.repeat)
     n = ov["steps"]
     print(f"2. per communication step ({n} steps)")
-    print(f"   whole run:                  {ov['plain_s'] / n * 1e6:6.2f} us")
-    print(f"   inside FMI calls:           {ov['fmi_s'] / n * 1e6:6.2f} us "
-          f"({ov['fmi_calls'] / n:.1f} calls/step; timer floor {ov['timer_floor_ns']:.0f} ns "
-          "per call subtracted)")
-    print(f"   reference block (Python):   {ov['ref_s'] / n * 1e6:6.2f} us")
-    print(f"   a. master overhead (rest):  {ov['overhead_a_us']:6.2f} us")
-    print(f"   b. no-op blocks, same shape:{ov['overhead_b_us']:6.2f} us\n")
+    print(f"   whole run:                  {ov['plain_s'] / n * 1e6:6.2f} us "
+          f"({ov['timed_s'] / n * 1e6:.2f} us with the FMI calls clocked)")
+    print(f"   inside FMI calls:           {ov['fmi_s'] / n * 1e6:6.2f} us")
+    print(f"   a. master overhead (rest):  {ov['overhead_a_us']:6.2f} us "
+          "(the C loop, the reference table, the recording)")
+    print(f"   b. no-op Python blocks:     {ov['overhead_b_us']:6.2f} us "
+          "(same shape, every block a Python callback)\n")
 
     paper = None
     if not args.skip_paper:

@@ -5,7 +5,9 @@ trajectory, disturbance schedule, estimator) — and connections from one block'
 output to another's input, by variable name (``"plant.eta[3]"``). All signals
 live in one float vector; every block reads its inputs from it and writes its
 outputs into it, through index arrays resolved once, so a step makes no Python
-objects beyond what ctypes needs.
+objects beyond what ctypes needs. The step loop itself runs in C
+(:mod:`cosim.stepper`): it calls the FMUs' FMI functions directly, copies table
+rows, and calls back into Python only for Python blocks.
 
 Stepping: the macro step is the smallest block step; every block steps at its own
 period, a whole multiple of it. ``order="gauss-seidel"`` (default) steps the due
@@ -35,7 +37,10 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
+from cosim import stepper
+
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+_PROGRESS_EVERY = 1000  # macro steps between progress calls
 
 
 class CosimError(RuntimeError):
@@ -93,6 +98,30 @@ class PythonBlock:
     fn: Callable[[float, np.ndarray, np.ndarray], None]
     input_names: Sequence[str] = ()
     held_outputs: bool = True
+
+
+@dataclass
+class TableBlock:
+    """A signal known in advance: row j of ``values`` holds the outputs from t = j·step on.
+
+    The last row holds to the end of the run. The stepper copies a row per step,
+    so a tabulated reference costs no Python call. Its outputs are held values.
+    """
+
+    name: str
+    step: float
+    output_names: Sequence[str]
+    values: np.ndarray
+    held_outputs: bool = field(default=True, init=False)
+
+    def __post_init__(self) -> None:
+        v = np.ascontiguousarray(self.values, dtype=float)
+        if v.ndim != 2 or v.shape[0] < 1 or v.shape[1] != len(self.output_names):
+            raise ValueError(f"{self.name}: values must be (rows >= 1, {len(self.output_names)}),"
+                             f" got shape {np.shape(self.values)}")
+        if not np.isfinite(v).all():
+            raise ValueError(f"{self.name}: values must be finite")
+        self.values = v
 
 
 @dataclass(frozen=True)
@@ -180,7 +209,8 @@ class _Fmu:
                                                            for n in self.inputs])
         self.in_buf = (ctypes.c_double * len(self.inputs))()
         self.in_np = np.ctypeslib.as_array(self.in_buf) if self.inputs else np.zeros(0)
-        self.in_idx = np.array([self.index[f"{self.name}.{n}"] for n in self.inputs], dtype=int)
+        self.in_idx = np.array([self.index[f"{self.name}.{n}"] for n in self.inputs],
+                               dtype=np.intp)
         # outputs are read straight into their slice of the signal vector
         first = self.index[f"{self.name}.{self.outputs[0]}"] if self.outputs else 0
         self.out_slice = slice(first, first + len(self.outputs))
@@ -202,7 +232,7 @@ class Cosimulation:
 
     Parameters
     ----------
-    blocks : sequence of FmuBlock | PythonBlock
+    blocks : sequence of FmuBlock | PythonBlock | TableBlock
         In execution order.
     connections : sequence of Connection
     order : {"gauss-seidel", "jacobi"}
@@ -214,7 +244,7 @@ class Cosimulation:
 
     def __init__(
         self,
-        blocks: Sequence[FmuBlock | PythonBlock],
+        blocks: Sequence[FmuBlock | PythonBlock | TableBlock],
         connections: Sequence[Connection],
         order: str = "gauss-seidel",
         record: Sequence[str] | None = None,
@@ -280,8 +310,13 @@ class Cosimulation:
                 fmu.bind(self.signals)
         self._py_in = []
         self._py_out = []
+        self._tables = {i: b.values for i, b in enumerate(blocks) if isinstance(b, TableBlock)}
         for b in blocks:
-            if isinstance(b, PythonBlock):
+            if isinstance(b, TableBlock):
+                first = self.index[f"{b.name}.{b.output_names[0]}"] if b.output_names else 0
+                self._py_out.append(slice(first, first + len(b.output_names)))
+                self._py_in.append(None)
+            elif isinstance(b, PythonBlock):
                 first = self.index[f"{b.name}.{b.output_names[0]}"] if b.output_names else 0
                 self._py_out.append(slice(first, first + len(b.output_names)))
                 idx = [self._sources.get(f"{b.name}.{n}", -1) for n in b.input_names]
@@ -300,15 +335,12 @@ class Cosimulation:
         for b in blocks:
             if b.held_outputs:
                 held.update(n for n in self.record_names if n.startswith(f"{b.name}."))
-        cols = np.arange(len(self.record_names))
+        cols = np.arange(len(self.record_names), dtype=np.intp)
         is_held = np.array([n in held for n in self.record_names], dtype=bool)
         # recorded before the macro step (values at t) and after it (held from t)
-        self._rec_before = (cols[~is_held],
-                            np.array([self.index[n] for n in np.array(self.record_names)[~is_held]],
-                                     dtype=int))
-        self._rec_after = (cols[is_held],
-                           np.array([self.index[n] for n in np.array(self.record_names)[is_held]],
-                                    dtype=int))
+        sig = np.array([self.index[n] for n in self.record_names], dtype=np.intp)
+        self._rec_before = (cols[~is_held], sig[~is_held])
+        self._rec_after = (cols[is_held], sig[is_held])
 
     # ---- running -----------------------------------------------------------
 
@@ -316,8 +348,14 @@ class Cosimulation:
         b = self.blocks[i]
         b.fn(t, self.signals[self._py_in[i]], self.signals[self._py_out[i]])
 
-    def run(self, t_final: float, progress: Callable[[float], None] | None = None) -> CosimResult:
-        """Simulate from 0 to ``t_final``; FMU failures raise :class:`CosimError`."""
+    def run(self, t_final: float, progress: Callable[[float], None] | None = None, *,
+            timing: bool = False) -> CosimResult:
+        """Simulate from 0 to ``t_final``; FMU failures raise :class:`CosimError`.
+
+        The step loop runs in C (:mod:`cosim.stepper`); ``progress(t)`` is called
+        every 1000 macro steps. With ``timing``, ``self.fmi_seconds`` is the wall
+        time spent inside the FMI calls.
+        """
         n_steps = round(t_final / self.macro)
         if n_steps < 1 or abs(n_steps * self.macro - t_final) > 1e-9 * max(1.0, t_final):
             raise ValueError(f"t_final = {t_final} must be a whole number of macro steps "
@@ -325,73 +363,107 @@ class Cosimulation:
         n_rows = n_steps // self.record_every + 1
         t_rec = np.zeros(n_rows)
         rec = np.zeros((n_rows, len(self.record_names)))
-        before_cols, before_sig = self._rec_before
-        after_cols, after_sig = self._rec_after
-        row = 0
-        t = 0.0
-        signals = self.signals
-        jacobi = self.order == "jacobi"
+        state = stepper.State()
+        self.fmi_seconds = 0.0
         try:
             self._initialize(t_final)
-            plan = []
-            for i, (b, f) in enumerate(zip(self.blocks, self._fmus, strict=True)):
-                if f is None:
-                    plan.append((self.ratios[i], None, i, b.step, None, None, None, None))
-                else:
-                    fns = f.fns
-                    plan.append((self.ratios[i], f, i, b.step, fns["fmi2SetReal"],
-                                 fns["fmi2DoStep"], fns["fmi2GetReal"], f.slave.component))
-            for k in range(n_steps + 1):
-                t = k * self.macro
-                recording = k % self.record_every == 0
-                if recording:
-                    t_rec[row] = t
-                    rec[row, before_cols] = self.signals[before_sig]
-                if k == n_steps:
-                    if recording:
-                        rec[row, after_cols] = self.signals[after_sig]  # held to the end
-                        row += 1
-                    break
-                if progress is not None and k % 1000 == 0:
-                    progress(t)
-                if jacobi:
-                    for r, f, *_ in plan:
-                        if f is not None and f.n_in and k % r == 0:
-                            signals.take(f.in_idx, out=f.in_np)
-                for r, f, i, step, set_real, do_step, get_real, comp in plan:
-                    if k % r:
-                        continue
-                    if f is None:
-                        self._python_step(i, t)
-                        continue
-                    # raw ctypes calls on buffers resolved once; statuses above warning fail
-                    if f.n_in:
-                        if not jacobi:
-                            signals.take(f.in_idx, out=f.in_np)
-                        rc = set_real(comp, f.in_vr, f.n_in, f.in_buf)
-                        if rc > 1:
-                            f.check(rc, "fmi2SetReal", t)
-                    rc = do_step(comp, t, step, 1)
-                    if rc > 1:
-                        f.check(rc, "fmi2DoStep", t)
-                    if f.n_out:
-                        rc = get_real(comp, f.out_vr, f.n_out, f.out_ptr)
-                        if rc > 1:
-                            f.check(rc, "fmi2GetReal", t + step)
-                if recording:
-                    rec[row, after_cols] = self.signals[after_sig]
-                    row += 1
+            system, keep = self._plan(t_rec, rec, timing)
+            run = stepper.cs_run()
+            chunk = n_steps + 1 if progress is None else _PROGRESS_EVERY
+            while state.k <= n_steps:
+                if progress is not None and state.k < n_steps:
+                    progress(state.k * self.macro)
+                rc = run(ctypes.byref(system), n_steps, state.k + chunk, ctypes.byref(state))
+                if rc != stepper.DONE:
+                    self._failed(rc, state)
+            del keep
         except CosimError as exc:
-            exc.result = CosimResult(t_rec[:row], self.record_names, rec[:row])
+            exc.result = CosimResult(t_rec[:state.row], self.record_names, rec[:state.row])
             raise
         finally:
+            self.fmi_seconds = state.fmi_seconds
             self._terminate()
-        return CosimResult(t_rec[:row], self.record_names, rec[:row])
+        return CosimResult(t_rec[:state.row], self.record_names, rec[:state.row])
+
+    def _plan(self, t_rec: np.ndarray, rec: np.ndarray, timing: bool):
+        """The C stepper's system for this run, and the objects it points into."""
+        keep: list[Any] = []
+
+        def ptr(array, ctype=ctypes.c_double):
+            keep.append(array)
+            return stepper.pointer(array, ctype)
+
+        blocks = (stepper.Block * len(self.blocks))()
+        for i, (b, f) in enumerate(zip(self.blocks, self._fmus, strict=True)):
+            c = blocks[i]
+            c.ratio = self.ratios[i]
+            c.step = b.step
+            if f is not None:
+                fns = f.fns
+                c.kind = stepper.FMU
+                c.component = f.slave.component
+                c.set_real = stepper.address(fns["fmi2SetReal"])
+                c.do_step = stepper.address(fns["fmi2DoStep"])
+                c.get_real = stepper.address(fns["fmi2GetReal"])
+                c.n_in, c.n_out = f.n_in, f.n_out
+                c.in_vr = ctypes.cast(f.in_vr, ctypes.POINTER(ctypes.c_uint))
+                c.in_idx = ptr(f.in_idx, ctypes.c_ssize_t)
+                c.in_buf = ctypes.cast(f.in_buf, ctypes.POINTER(ctypes.c_double))
+                c.out_vr = ctypes.cast(f.out_vr, ctypes.POINTER(ctypes.c_uint))
+                c.out_first = f.out_slice.start
+            elif isinstance(b, TableBlock):
+                c.kind = stepper.TABLE
+                c.n_out = len(b.output_names)
+                c.out_first = self._py_out[i].start
+                c.table = ptr(self._tables[i])
+                c.n_rows = len(self._tables[i])
+            else:
+                c.kind = stepper.PYTHON
+        sys_ = stepper.System()
+        sys_.n_blocks = len(self.blocks)
+        sys_.blocks = blocks
+        sys_.jacobi = self.order == "jacobi"
+        sys_.macro = self.macro
+        sys_.signals = ptr(self.signals)
+        self._py_error: BaseException | None = None
+        callback = stepper.PYTHON_FN(self._callback)
+        keep += [blocks, callback]
+        sys_.python = callback
+        sys_.record_every = self.record_every
+        sys_.n_cols = len(self.record_names)
+        (bc, bs), (ac, as_) = self._rec_before, self._rec_after
+        sys_.n_before, sys_.n_after = len(bc), len(ac)
+        sys_.before_col, sys_.before_sig = ptr(bc, ctypes.c_ssize_t), ptr(bs, ctypes.c_ssize_t)
+        sys_.after_col, sys_.after_sig = ptr(ac, ctypes.c_ssize_t), ptr(as_, ctypes.c_ssize_t)
+        sys_.t_rec, sys_.rec = ptr(t_rec), ptr(rec)
+        sys_.n_rows_cap = len(t_rec)
+        sys_.timing = int(timing)
+        return sys_, keep
+
+    def _callback(self, i: int, t: float) -> int:
+        # An exception must not cross the C loop: keep it, stop, raise it in run().
+        try:
+            self._python_step(i, t)
+        except BaseException as exc:  # re-raised by _failed, outside the C loop
+            self._py_error = exc
+            return 1
+        return 0
+
+    def _failed(self, rc: int, state: stepper.State) -> None:
+        if rc == stepper.PYTHON_FAILED and self._py_error is not None:
+            exc, self._py_error = self._py_error, None
+            raise exc
+        f = self._fmus[state.block] if 0 <= state.block < len(self._fmus) else None
+        if rc == stepper.FMU_FAILED and f is not None:
+            f.check(state.status, stepper.CALL_NAMES[state.call], state.t)
+        raise RuntimeError(f"cosim stepper: bad plan at block {state.block} (result {rc})")
 
     def _initialize(self, t_final: float) -> None:
         for i, fmu in enumerate(self._fmus):
-            if fmu is None:
-                # Python blocks produce their t = 0 outputs before the FMUs start
+            # Python and table blocks produce their t = 0 outputs before the FMUs start
+            if i in self._tables:
+                self.signals[self._py_out[i]] = self._tables[i][0]
+            elif fmu is None:
                 self._python_step(i, 0.0)
         for f in self._fmus:
             if f is None:

@@ -19,7 +19,7 @@ import numpy as np
 
 from cosim.fmu_files import fmu_path
 from cosim.fmu_params import controller_parameters, vehicle_parameters
-from cosim.master import Connection, CosimResult, Cosimulation, FmuBlock, PythonBlock
+from cosim.master import Connection, CosimResult, Cosimulation, FmuBlock, TableBlock
 from cosim.navigation import NAV_OUT, SIGNALS_IN, navigation_block
 from cosim.report import RunResult
 from cosim.scenario import Scenario, ScenarioError
@@ -84,19 +84,15 @@ def build_system(
     traj = s.trajectory
 
     # The reference and the pushes are known in advance: tabulate them on the
-    # communication grid once, so a step only copies a row.
+    # communication grid once, so a step only copies a row (in C).
     n = round(s.duration / h)
     grid = np.arange(n + 1) * h
     eta_d, eta_d_dot, eta_d_ddot = traj.evaluate(grid)
     pushes = s.disturbance_table(grid)
     table = np.hstack([eta_d, eta_d_dot, eta_d_ddot, pushes])
-
-    def reference(t: float, _inputs: np.ndarray, out: np.ndarray) -> None:
-        out[:] = table[min(round(t / h), n)]
-
     ctrl_params = vehicle_parameters(s.controller_vehicle) | controller_parameters(
         law, gains[law], s.mask, s.period)
-    blocks = [PythonBlock("ref", h, REF_OUT + W_OUT, reference)]
+    blocks = [TableBlock("ref", h, REF_OUT + W_OUT, table)]
     conns = [Connection(f"ref.{n}", f"ctrl.{n}") for n in REF_OUT]
     if estimator == "ekf":
         blocks.append(navigation_block(s.sensors, s.estimator_tuning, s.seed,

@@ -14,7 +14,14 @@ import pytest
 
 from cosim.fmu_files import fmu_path
 from cosim.fmu_params import controller_parameters, vehicle_parameters
-from cosim.master import Connection, CosimError, Cosimulation, FmuBlock, PythonBlock
+from cosim.master import (
+    Connection,
+    CosimError,
+    Cosimulation,
+    FmuBlock,
+    PythonBlock,
+    TableBlock,
+)
 from satsta.kinematics import jacobian
 from satsta.laws import Controller
 from satsta.plant import rk4_step
@@ -29,7 +36,7 @@ TAU = [f"tau_cmd[{i}]" for i in range(1, 7)]
 
 
 def _system(vehicle, gains, law, *, order="gauss-seidel", dt=0.01, ctrl_step=0.05,
-            break_at=None):
+            break_at=None, table_until=None, raise_at=None):
     traj = nominal_depth_yaw()
     x = np.zeros(12 + len(vehicle.thrusters))
     x[:6] = traj.evaluate(0.0)[0]
@@ -46,12 +53,19 @@ def _system(vehicle, gains, law, *, order="gauss-seidel", dt=0.01, ctrl_step=0.0
         eta = state["x"][:6].copy()
         if break_at is not None and t >= break_at:
             eta[4] = math.pi / 2  # an impossible pitch for the controller
+        if raise_at is not None and t >= raise_at:
+            raise ZeroDivisionError(f"plant block gave up at {t}")
         out[:6] = eta
         out[6:] = jacobian(state["x"][:6]) @ state["x"][6:12]
 
     params = vehicle_parameters(vehicle) | controller_parameters(law, gains[law], MASK, 0.05)
+    if table_until is None:
+        ref_block = PythonBlock("ref", dt, REF, reference)
+    else:  # the same reference, tabulated, and held after table_until
+        rows = [np.hstack(traj.evaluate(k * dt)) for k in range(round(table_until / dt) + 1)]
+        ref_block = TableBlock("ref", dt, REF, np.array(rows))
     blocks = [
-        PythonBlock("ref", dt, REF, reference),
+        ref_block,
         FmuBlock("ctrl", fmu_path("AUVController"), ctrl_step, params, held_outputs=True),
         PythonBlock("plant", dt, PLANT, plant, input_names=TAU, held_outputs=False),
     ]
@@ -110,3 +124,41 @@ def test_bad_system_descriptions_are_rejected(leonard, gains):
     with pytest.raises(CosimError, match="sample_period"):
         bad = FmuBlock("ctrl", fmu_path("AUVController"), 0.05, {"sample_period": -1.0})
         Cosimulation([bad], []).run(1.0)
+
+
+def test_a_table_block_is_the_python_block_it_tabulates(leonard, gains):
+    py, _ = _system(leonard, gains, "sat-sta")
+    tab, traj = _system(leonard, gains, "sat-sta", table_until=8.0)
+    a, b = py.run(6.0), tab.run(10.0)
+    n = len(a.t) - 1  # a's last row holds its last step's outputs; b steps on
+    np.testing.assert_array_equal(a.values[:n], b.values[:n])
+    # past its last row the table holds that row
+    held = b.block("ref.eta_d")[b.t >= 8.0]
+    np.testing.assert_array_equal(held, np.broadcast_to(traj.evaluate(8.0)[0], held.shape))
+
+
+def test_table_block_values_are_checked():
+    with pytest.raises(ValueError, match=r"ref: values must be \(rows >= 1, 2\)"):
+        TableBlock("ref", 0.01, ["a", "b"], np.zeros((4, 3)))
+    with pytest.raises(ValueError, match="ref: values must be finite"):
+        TableBlock("ref", 0.01, ["a", "b"], np.array([[0.0, math.nan]]))
+
+
+def test_a_python_block_exception_surfaces_and_frees_the_fmus(leonard, gains):
+    sim, _ = _system(leonard, gains, "sat-sta", raise_at=1.0)
+    with pytest.raises(ZeroDivisionError, match=r"plant block gave up at 1\.0"):
+        sim.run(3.0)
+    # the FMU instances were freed: the same system runs again from the start
+    with pytest.raises(ZeroDivisionError):
+        sim.run(3.0)
+    fine, _ = _system(leonard, gains, "sat-sta")
+    assert len(fine.run(1.0).t) == 101
+
+
+def test_progress_is_reported_every_1000_macro_steps(leonard, gains):
+    sim, _ = _system(leonard, gains, "pid")
+    seen: list[float] = []
+    result = sim.run(25.0, progress=seen.append)
+    assert seen == pytest.approx([0.0, 10.0, 20.0])
+    plain, _ = _system(leonard, gains, "pid")
+    np.testing.assert_array_equal(result.values, plain.run(25.0).values)

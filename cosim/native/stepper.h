@@ -1,0 +1,86 @@
+/* The step loop of cosim.master, in C.
+ *
+ * cosim.master plans a system in Python (signal layout, value references,
+ * execution order, rates, recording) and hands the plan to cs_run, which
+ * executes it: per macro step, every due block in order — an FMU through its
+ * own FMI 2.0 functions, a table block by copying a row, a Python block
+ * through a callback. Moving the loop here takes the Python interpreter out
+ * of the 10 ms step; the semantics are the ones documented in cosim/master.py.
+ *
+ * The stepper knows nothing of the FMUs' models; it only calls the FMI
+ * functions the master resolved.
+ */
+#ifndef COSIM_STEPPER_H
+#define COSIM_STEPPER_H
+
+#include <stddef.h>
+
+/* fmi2SetReal, fmi2DoStep, fmi2GetReal (fmi2Component as void *, value
+ * references as unsigned int, booleans as int, as in fmi2TypesPlatform.h). */
+typedef int (*cs_set_real_fn)(void *, const unsigned int *, size_t, const double *);
+typedef int (*cs_do_step_fn)(void *, double, double, int);
+typedef int (*cs_get_real_fn)(void *, const unsigned int *, size_t, double *);
+/* A Python block: 0 when it ran, non-zero when it raised. */
+typedef int (*cs_python_fn)(int block, double t);
+
+enum cs_kind { CS_FMU = 0, CS_PYTHON = 1, CS_TABLE = 2 };
+enum cs_call { CS_SET_REAL = 0, CS_DO_STEP = 1, CS_GET_REAL = 2, CS_CALLBACK = 3 };
+enum cs_result { CS_DONE = 0, CS_FMU_FAILED = 1, CS_PYTHON_FAILED = 2, CS_BAD_PLAN = 3 };
+
+typedef struct {
+    int kind;             /* enum cs_kind */
+    int ratio;            /* steps every `ratio` macro steps */
+    double step;          /* its communication step, s */
+    /* FMU */
+    void *component;
+    cs_set_real_fn set_real;
+    cs_do_step_fn do_step;
+    cs_get_real_fn get_real;
+    size_t n_in;
+    const unsigned int *in_vr;
+    const ptrdiff_t *in_idx;  /* signal slot of each input's source */
+    double *in_buf;           /* n_in values, gathered before fmi2SetReal */
+    size_t n_out;
+    const unsigned int *out_vr;
+    /* FMU and table: outputs are signals[out_first .. out_first + n_out) */
+    ptrdiff_t out_first;
+    /* table: row j holds the outputs from j * step on; the last row holds on */
+    const double *table;
+    ptrdiff_t n_rows;
+} cs_block;
+
+typedef struct {
+    int n_blocks;
+    cs_block *blocks;         /* in execution order */
+    int jacobi;               /* 1: every block reads the previous step's outputs */
+    double macro;             /* macro step, s */
+    double *signals;
+    cs_python_fn python;      /* may be NULL when there is no Python block */
+    /* recording, every `record_every` macro steps, into rec[row][col] */
+    ptrdiff_t record_every;
+    ptrdiff_t n_cols;
+    ptrdiff_t n_before;       /* values at t, recorded before the step */
+    const ptrdiff_t *before_col, *before_sig;
+    ptrdiff_t n_after;        /* held outputs, recorded after the step from t */
+    const ptrdiff_t *after_col, *after_sig;
+    double *t_rec;
+    double *rec;
+    ptrdiff_t n_rows_cap;
+    int timing;               /* 1: add the wall time inside FMI calls to fmi_seconds */
+} cs_system;
+
+typedef struct {
+    ptrdiff_t k;          /* next macro step to run */
+    ptrdiff_t row;        /* recorded rows so far */
+    /* after a failure: which block and call, its status and time */
+    int block, call, status;
+    double t;
+    double fmi_seconds;   /* with timing: time inside FMI calls so far */
+} cs_state;
+
+/* Run macro steps state->k .. k_end - 1 of an n_steps run (step n_steps only
+ * records the final values). Returns enum cs_result; on failure state names
+ * the block and call, and holds the rows recorded up to it. */
+int cs_run(const cs_system *sys, ptrdiff_t n_steps, ptrdiff_t k_end, cs_state *state);
+
+#endif
