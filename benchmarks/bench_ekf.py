@@ -97,12 +97,25 @@ def main(argv: list[str] | None = None) -> None:
         best = min(best, time.perf_counter() - t0)
     mean_step = best / len(samples) * 1e6
     rows.append(("step() on the 100/20/20 Hz schedule, mean", mean_step))
+    # The same in the co-simulation's form: advance() on floats, then flat().
+    lists = [(m.t, m.imu.accel.tolist(), m.imu.gyro.tolist(), m.depth, m.mag) for m in samples]
+    best = math.inf
+    for _ in range(5):
+        ekf3 = NavigationEKF(EkfConfig.from_sensors(sensors))
+        t0 = time.perf_counter()
+        for t, accel, gyro, depth, mag in lists:
+            ekf3.advance(t, accel, gyro, depth, mag)
+            ekf3.flat(0.0)
+        best = min(best, time.perf_counter() - t0)
+    mean_advance = best / len(lists) * 1e6
+    rows.append(("advance() + flat() on the same schedule, mean", mean_advance))
 
     width = max(len(name) for name, _ in rows)
     print(f"NavigationEKF, {n} calls per timing (best of 5), µs per call")
     for name, us in rows:
         print(f"  {name:<{width}}  {us:8.1f}")
-    print(f"  real-time factor at 100 Hz: {1e6 / (100 * mean_step):.0f}x")
+    print(f"  real-time factor at 100 Hz: {1e6 / (100 * mean_step):.0f}x with step(), "
+          f"{1e6 / (100 * mean_advance):.0f}x with advance() + flat()")
 
 
 if __name__ == "__main__":

@@ -7,16 +7,18 @@ Run ``python benchmarks/bench_estimator.py`` (``--runs N`` timings per figure,
    ``bench_ekf.py``, on a filter warmed up on the nominal scenario);
 2. the real-time factor of the nominal scenario (60 s, Sat-STA) co-simulated
    with the navigation block (sensors + EKF at the IMU rate) and without it,
-   best of ``--runs`` (target with the estimator: 200×);
-3. where the time of one run with the estimator goes: wall-clock totals of the
-   nav block (split into the sensor models, the EKF step and the block's own
-   code), the FMU calls and the reference block, measured by timers around
-   each call, the master's loop being the rest; then cProfile's top entries by
-   cumulative time inside the nav block. The FMU functions are wrapped so that
-   they show in the profile (cProfile does not see ctypes calls otherwise).
+   best of ``--runs`` (target with the estimator: 200×), in wall-clock and in
+   CPU time (``time.process_time``, which a shared machine's other load
+   disturbs less); the nav block's cost per IMU step is the difference;
+3. where the time of one run with the estimator goes: the nav block (split into
+   the sensor models, the filter's prediction and updates, the outputs and the
+   block's own code) measured by timers around each call, the FMI calls as the
+   C step loop clocks them (``Cosimulation.run(timing=True)``), the master's
+   loop being the rest; then cProfile's top entries by cumulative time inside
+   the nav block (the FMI calls run in C and do not show).
 
-Figures are wall clock: on a loaded machine they scatter; the best of several
-runs is the least disturbed.
+Figures are wall clock unless said otherwise: on a loaded machine they scatter;
+the best of several runs is the least disturbed.
 """
 
 from __future__ import annotations
@@ -44,13 +46,18 @@ from estimation.sensors import SensorSuite
 TARGET_RTF = 200.0
 SCENARIO, LAW = "nominal", "sat-sta"
 DOF6 = range(1, 7)
-_FMU_CALLS = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")
-# Labels of the timed parts of the nav block.
-SENSORS = "nav: sensors (SensorSuite.sample)"
-STEP = "nav: EKF step (NavigationEKF.step)"
-PREDICT = "nav:   of which predict (propagate)"
-UPDATES = "nav:   of which updates (_gated_update)"
-ESTIMATE = "nav:   of which the Estimate (estimate())"
+# The timed parts of the nav block: (label, class, method).
+SENSORS = ("nav: sensors (SensorSuite.sample_values)", SensorSuite, "sample_values")
+STEP = ("nav: EKF step (NavigationEKF.advance)", NavigationEKF, "advance")
+PARTS = (
+    SENSORS,
+    STEP,
+    ("nav:   of which predict (_propagate)", NavigationEKF, "_propagate"),
+    ("nav:   of which depth updates", NavigationEKF, "update_depth"),
+    ("nav:   of which heading updates", NavigationEKF, "update_heading"),
+    ("nav:   of which tilt updates", NavigationEKF, "update_tilt"),
+    ("nav: outputs (NavigationEKF.flat)", NavigationEKF, "flat"),
+)
 
 
 def filter_costs(repeat: int) -> list[tuple[str, float]]:
@@ -74,12 +81,18 @@ def filter_costs(repeat: int) -> list[tuple[str, float]]:
 
 def best_wall(fn: Callable[[], Any], runs: int) -> float:
     """Best of ``runs`` wall-clock timings of ``fn()``, s."""
-    best = float("inf")
+    return best_times(fn, runs)[0]
+
+
+def best_times(fn: Callable[[], Any], runs: int) -> tuple[float, float]:
+    """Best of ``runs`` timings of ``fn()``: (wall clock, CPU time of this process), s."""
+    wall = cpu = float("inf")
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+        wall = min(wall, time.perf_counter() - t0)
+        cpu = min(cpu, time.process_time() - c0)
+    return wall, cpu
 
 
 def _record() -> list[str]:
@@ -111,69 +124,41 @@ class _Timer:
         return timed
 
 
-def _named(name: str, raw: Callable[..., Any]) -> Callable[..., Any]:
-    """A pass-through to ``raw`` whose code is called ``name``, as cProfile reports it."""
-
-    def call(*args: Any) -> Any:
-        return raw(*args)
-
-    call.__code__ = call.__code__.replace(co_name=name, co_qualname=name)
-    call.__name__ = call.__qualname__ = name
-    return call
-
-
-def _instrumented(timer: _Timer | None):
-    """The nominal co-simulation with its FMU calls wrapped (timed, or visible to cProfile)."""
+def _system():
+    """The nominal co-simulation with the estimator, recording what run_law records."""
     s = load_scenario(SCENARIO)
-    sim = build_system(s, LAW, record=_record(), estimator="ekf")
-    for f in sim._fmus:
-        if f is None:
-            continue
-        fns = dict(f.fns)
-        for call in _FMU_CALLS:
-            raw = fns[call]
-            label = f"fmu {f.name}.{call}"
-            if timer is not None:
-                fns[call] = timer.wrap(label, raw)
-            else:
-                fns[call] = _named(label.replace(" ", "_").replace(".", "_"), raw)
-        f.fns = fns
-    if timer is not None:
-        for i, b in enumerate(sim.blocks):
-            if getattr(b, "fn", None) is not None:
-                sim.blocks[i].fn = timer.wrap(f"block {b.name}", b.fn)
-    return s, sim
+    return s, build_system(s, LAW, record=_record(), estimator="ekf")
 
 
-def breakdown(runs: int) -> tuple[float, dict[str, float], dict[str, int]]:
-    """Wall-clock split of one run with the estimator (the best of ``runs`` totals)."""
-    best: tuple[float, dict[str, float], dict[str, int]] | None = None
-    originals = (SensorSuite.sample, NavigationEKF.step, NavigationEKF.propagate,
-                 NavigationEKF._gated_update, NavigationEKF.estimate)
+def breakdown(runs: int) -> tuple[float, float, dict[str, float], dict[str, int]]:
+    """Split of one run with the estimator (the best of ``runs`` totals):
+    (total, time inside the FMI calls, {label: time}, {label: calls})."""
+    best: tuple[float, float, dict[str, float], dict[str, int]] | None = None
+    originals = [getattr(cls, name) for _, cls, name in PARTS]
     for _ in range(runs):
         timer = _Timer()
-        SensorSuite.sample = timer.wrap(SENSORS, originals[0])
-        NavigationEKF.step = timer.wrap(STEP, originals[1])
-        NavigationEKF.propagate = timer.wrap(PREDICT, originals[2])
-        NavigationEKF._gated_update = timer.wrap(UPDATES, originals[3])
-        NavigationEKF.estimate = timer.wrap(ESTIMATE, originals[4])
+        for (label, cls, name), fn in zip(PARTS, originals, strict=True):
+            setattr(cls, name, timer.wrap(label, fn))
         try:
-            s, sim = _instrumented(timer)
+            s, sim = _system()
+            for b in sim.blocks:
+                if b.name == "nav":
+                    b.fn = timer.wrap("block nav", b.fn)
             t0 = time.perf_counter()
-            sim.run(s.duration)
+            sim.run(s.duration, timing=True)
             total = time.perf_counter() - t0
         finally:
-            (SensorSuite.sample, NavigationEKF.step, NavigationEKF.propagate,
-             NavigationEKF._gated_update, NavigationEKF.estimate) = originals
+            for (_, cls, name), fn in zip(PARTS, originals, strict=True):
+                setattr(cls, name, fn)
         if best is None or total < best[0]:
-            best = (total, dict(timer.total), dict(timer.calls))
+            best = (total, sim.fmi_seconds, dict(timer.total), dict(timer.calls))
     assert best is not None
     return best
 
 
 def profile(top: int) -> str:
     """cProfile's top ``top`` entries by cumulative time of one run with the estimator."""
-    s, sim = _instrumented(None)
+    s, sim = _system()
     prof = cProfile.Profile()
     prof.enable()
     sim.run(s.duration)
@@ -181,9 +166,8 @@ def profile(top: int) -> str:
     out = io.StringIO()
     stats = pstats.Stats(prof, stream=out)
     stats.sort_stats("cumulative").print_stats(top)
-    # The callees of the nav block, and the FMU calls.
+    # The callees of the nav block.
     stats.print_callees(r"navigation.py.*\(__call__\)")
-    stats.sort_stats("cumulative").print_stats(r"fmu_")
     return out.getvalue()
 
 
@@ -202,42 +186,41 @@ def main(argv: list[str] | None = None) -> None:
 
     s = load_scenario(SCENARIO)
     run_law(s, LAW, estimator="ekf")  # warm up: FMU extraction, imports, caches
-    t_ekf = best_wall(lambda: run_law(s, LAW, estimator="ekf"), args.runs)
-    t_truth = best_wall(lambda: run_law(s, LAW, estimator="none"), args.runs)
+    t_ekf, c_ekf = best_times(lambda: run_law(s, LAW, estimator="ekf"), args.runs)
+    t_truth, c_truth = best_times(lambda: run_law(s, LAW, estimator="none"), args.runs)
     rtf = s.duration / t_ekf
+    n_nav = round(s.duration * 100)  # IMU rate 100 Hz
     print(f"\n2. Real-time factor, {SCENARIO} ({s.duration:g} s), {LAW}, run_law, "
           f"best of {args.runs}")
     print(f"   with the estimator:    {t_ekf:7.3f} s  {rtf:7.1f}x   (target {TARGET_RTF:g}x: "
-          f"{'met' if rtf >= TARGET_RTF else 'NOT met'})")
-    print(f"   on truth (no nav):     {t_truth:7.3f} s  {s.duration / t_truth:7.1f}x")
-    n_nav = round(s.duration * 100)  # IMU rate 100 Hz
-    added = t_ekf - t_truth
-    print(f"   the nav block adds     {added:7.3f} s, {1e6 * added / n_nav:.0f}"
-          f" µs per IMU step; {TARGET_RTF:g}x would leave it "
+          f"{'met' if rtf >= TARGET_RTF else 'NOT met'});  CPU time {c_ekf:.3f} s, "
+          f"{s.duration / c_ekf:.1f}x")
+    print(f"   on truth (no nav):     {t_truth:7.3f} s  {s.duration / t_truth:7.1f}x"
+          f"   CPU time {c_truth:.3f} s, {s.duration / c_truth:.1f}x")
+    print(f"   the nav block adds     {t_ekf - t_truth:7.3f} s, "
+          f"{1e6 * (t_ekf - t_truth) / n_nav:.1f} µs per IMU step (CPU time: "
+          f"{1e6 * (c_ekf - c_truth) / n_nav:.1f} µs); {TARGET_RTF:g}x would leave it "
           f"{1e6 * max(s.duration / TARGET_RTF - t_truth, 0.0) / n_nav:.1f} µs")
 
-    total, parts, calls = breakdown(args.runs)
+    total, fmi, parts, calls = breakdown(args.runs)
     print(f"\n3. Where the time goes: one run with the estimator, timers around each call "
           f"(best of {args.runs}): {total:.3f} s")
     nav = parts.get("block nav", 0.0)
-    sensors, step = parts.get(SENSORS, 0.0), parts.get(STEP, 0.0)
-    fmu = sum(v for k, v in parts.items() if k.startswith("fmu "))
-    ref = parts.get("block ref", 0.0)
+    inner = parts.get(SENSORS[0], 0.0) + parts.get(STEP[0], 0.0) + parts.get(PARTS[-1][0], 0.0)
     rows = [("nav block (Navigation.__call__)", nav, calls.get("block nav", 0))]
-    for key in (SENSORS, STEP, PREDICT, UPDATES, ESTIMATE):
-        rows.append((key, parts.get(key, 0.0), calls.get(key, 0)))
-    rows.append(("nav: navigation.py's own code", nav - sensors - step, 0))
-    rows += [(k, v, calls[k]) for k, v in sorted(parts.items()) if k.startswith("fmu ")]
-    rows.append(("FMU calls, all", fmu, 0))
-    rows.append(("ref block (reference + disturbance)", ref, calls.get("block ref", 0)))
-    rows.append(("master loop, the rest", total - nav - fmu - ref, 0))
+    for label, _, _ in PARTS:
+        rows.append((label, parts.get(label, 0.0), calls.get(label, 0)))
+    rows.append(("nav: navigation.py's own code", nav - inner, 0))
+    rows.append(("FMI calls (timed by the C loop)", fmi, 0))
+    rows.append(("master loop, the rest", total - nav - fmi, 0))
     for name, secs, n in rows:
         per = f"{1e6 * secs / n:8.1f} µs/call x {n}" if n else ""
-        print(f"   {name:<42} {secs:7.3f} s {100 * secs / total:5.1f} %  {per}")
+        print(f"   {name:<42} {secs:7.3f} s {100 * secs / total:5.1f} %  "
+              f"{1e6 * secs / n_nav:6.1f} µs/step  {per}")
     print("   (the timers add ~0.3 µs per wrapped call)")
 
     if not args.no_profile:
-        print("\n4. cProfile, one run with the estimator (FMU calls wrapped as fmu_<block>_<call>)")
+        print("\n4. cProfile, one run with the estimator")
         print(profile(args.top))
 
 

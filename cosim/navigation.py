@@ -21,6 +21,7 @@ outputs.
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import fields
 from typing import Any
 
@@ -28,7 +29,7 @@ import numpy as np
 
 from cosim.master import PythonBlock
 from estimation.ekf import EkfConfig, NavigationEKF
-from estimation.sensors import IdealSignals, SensorConfig, SensorSuite
+from estimation.sensors import SensorConfig, SensorSuite
 
 DOF6 = range(1, 7)
 SIGNALS_IN = (["depth"] + [f"specific_force[{i}]" for i in range(1, 4)]
@@ -44,20 +45,28 @@ NAV_OUT = ([f"eta_hat[{i}]" for i in DOF6] + [f"eta_hat_dot[{i}]" for i in DOF6]
            + ["depth_meas", "heading_meas"]
            + [f"specific_force_meas[{i}]" for i in range(1, 4)]
            + [f"angular_rate_meas[{i}]" for i in range(1, 4)])
-# Slices of the output vector.
-_ETA, _ETA_DOT, _SD, _SD_DOT = slice(0, 6), slice(6, 12), slice(12, 18), slice(18, 24)
-_DEPTH, _HEADING, _ACCEL, _GYRO = 24, 25, slice(26, 29), slice(29, 32)
-# x, y entries (not estimated) of η̂, η̂̇ and their σ: output as 0.
-_XY = np.array([0, 1, 6, 7, 12, 13, 18, 19])
+
+_PACK_OUT = struct.Struct(f"{len(NAV_OUT)}d").pack_into  # native float64, as numpy's
+_F8 = np.dtype(np.float64)
 
 
 class Navigation:
-    """Sensor suite + EKF stepped by the master (see the module docstring)."""
+    """Sensor suite + EKF stepped by the master (see the module docstring).
+
+    Per call it builds no sample or estimate objects: the sensors return floats
+    (:meth:`SensorSuite.sample_values`), the filter steps on them
+    (:meth:`NavigationEKF.advance`), and the 32 outputs are written in one slice
+    assignment from the filter's :meth:`NavigationEKF.flat` and the held
+    measurements.
+    """
 
     def __init__(self, sensors: SensorConfig, estimator: EkfConfig, seed: int) -> None:
         self.suite = SensorSuite(sensors, seed)
         self.ekf = NavigationEKF(estimator)
         self.t_last: float | None = None
+        # The latest sample of each sensor, held until the next one: depth,
+        # heading, specific force (3), angular rate (3); the outputs 24..31.
+        self._meas = [0.0] * 8
 
     def __call__(self, t: float, inputs: np.ndarray, out: np.ndarray) -> None:
         if self.t_last is None and not inputs[1:4].any():
@@ -68,21 +77,28 @@ class Navigation:
         self.t_last = t
         # One conversion of the inputs to floats; the sensors work on floats.
         v = inputs.tolist()
-        m = self.suite.sample(t, IdealSignals(v[0], v[1:4], v[4:7], v[7]))
-        if m.imu is None and not self.ekf.initialized:
+        accel, gyro, depth, mag = self.suite.sample_values(t, v[0], v[1:4], v[4:7], v[7])
+        ekf = self.ekf
+        if accel is None and not ekf.initialized:
             out[:] = 0.0
             return
-        est = self.ekf.step(t, m.imu, depth=m.depth, mag=m.mag)
-        # η̂, η̂̇ and their 1σ in one write; x, y and their rates are not
-        # estimated (NaN in the Estimate) and output as 0.
-        out[:24] = est.flat(0.0)
-        if m.depth is not None:
-            out[_DEPTH] = m.depth
-        if m.mag is not None:
-            out[_HEADING] = m.mag
-        if m.imu is not None:
-            out[_ACCEL] = m.imu.accel
-            out[_GYRO] = m.imu.gyro
+        ekf.advance(t, accel, gyro, depth, mag)
+        meas = self._meas
+        if depth is not None:
+            meas[0] = depth
+        if mag is not None:
+            meas[1] = mag
+        if accel is not None:
+            meas[2:] = accel + gyro
+        # η̂, η̂̇ and their 1σ, then the held measurements, in one write; x, y and
+        # their rates are not estimated and output as 0.
+        values = ekf.flat(0.0) + meas
+        if out.dtype is _F8 and out.flags.c_contiguous:
+            # The 32 floats straight into the output's buffer: half the cost of
+            # numpy's list conversion in out[:] = values.
+            _PACK_OUT(out, 0, *values)
+        else:
+            out[:] = values
 
 
 def _configs(sensors: dict[str, Any] | None, estimator: dict[str, Any] | None,

@@ -88,7 +88,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
@@ -140,22 +140,26 @@ _NAN66 = np.full((6, 6), np.nan)
 _EYE3 = np.eye(3)
 _PI = math.pi
 _NA = DIM_X + 12  # columns of the augmented transition [F | G' | E_b]
+#: The non-zero entries of A = ∂ẋ/∂x (A is zero below row 4), in the order in
+#: which :meth:`NavigationEKF._propagate` lists their values.
+_A_ENTRIES = ((0, 1), (1, 2), (1, 3), (1, 5), (1, 6), (1, 7),
+              (2, 2), (2, 3), (2, 8), (2, 9), (2, 10), (3, 2), (3, 9), (3, 10),
+              (4, 2), (4, 3), (4, 9), (4, 10))
+_A_IDX = np.array([i * DIM_X + j for i, j in _A_ENTRIES], dtype=np.intp)
+#: [I | S | 0] / 2 (11×23), S the columns 5..10 of I: (I + Δt A)² times it is
+#: [(I + Δt A)² | its columns 5..10 | 0] / 2.
+_CH = np.zeros((DIM_X, _NA))
+_CH[:, :DIM_X] = 0.5 * np.eye(DIM_X)
+_CH[5:, DIM_X:17] = 0.5 * np.eye(6)
+_EYE = np.eye(DIM_X)
+#: Relative change of Δt below which E_b = √Δt is kept: t = k h in floating point
+#: makes consecutive intervals differ in their last bits.
+_DT_RTOL = 1e-9
 
-
-def _fa_index() -> NDArray[np.intp]:
-    """Flat indices into Fa (11×23) of the interval-dependent entries, in the order
-    in which :meth:`NavigationEKF.propagate` lists their values."""
-    f_entries = [(0, 1), (0, 2), (0, 3), (0, 5), (0, 6), (0, 7),
-                 (1, 2), (1, 3), (1, 5), (1, 6), (1, 7), (1, 8), (1, 9), (1, 10),
-                 (2, 2), (2, 3), (2, 8), (2, 9), (2, 10),
-                 (3, 2), (3, 3), (3, 8), (3, 9), (3, 10),
-                 (4, 2), (4, 3), (4, 8), (4, 9), (4, 10)]
-    # G' = F[:, 5:11] again in columns 11..16.
-    g_entries = [(i, j + 6) for i, j in f_entries if j >= 5]
-    return np.array([i * _NA + j for i, j in f_entries + g_entries], dtype=np.intp)
-
-
-_FA_IDX = _fa_index()
+#: Flat indices into P of what the block outputs read: the variances of z, ż, φ,
+#: θ, ψ, then the 3×3 gyro-bias block P_bg, row-major.
+_OUT_IDX = np.array([i * DIM_X + i for i in (IZ, IW, IPHI, ITHETA, IPSI)]
+                    + [i * DIM_X + j for i in range(8, 11) for j in range(8, 11)], dtype=np.intp)
 
 
 def _wrap(a: float) -> float:
@@ -349,9 +353,8 @@ class EkfConfig:
 # ----------------------------------------------------------------------- outputs
 
 
-@dataclass(frozen=True)
-class UpdateRecord:
-    """One measurement update.
+class UpdateRecord(NamedTuple):
+    """One measurement update (immutable; a named tuple, the cheapest record to build).
 
     Attributes
     ----------
@@ -526,32 +529,12 @@ class Estimate:
     def flat(self, fill: float = 0.0) -> list[float]:
         """η̂, η̂̇, σ(η̂), σ(η̂̇) as one list of 24 floats, x and y entries set to ``fill``.
 
-        What the navigation block outputs; it computes only the diagonals (in
-        closed form, equal to ``eta_std``, ``eta_dot_std`` to rounding).
+        What the navigation block outputs (:meth:`NavigationEKF.flat` gives the
+        same without building an Estimate). Only the diagonals are computed, in
+        closed form on floats: equal to ``eta``, ``eta_dot``, ``eta_std`` and
+        ``eta_dot_std`` to rounding.
         """
-        x, p = self._x.tolist(), self._P
-        rates = self._t_and_rates()[1].tolist()
-        # The σ of the Euler rates: diag T (P_bg + σ_g² I) Tᵀ, row by row.
-        pb = p[IBG, IBG].tolist()
-        vg = self._var_g if self._var_g is not None else 0.0
-        m00, m01, m02 = pb[0][0] + vg, pb[0][1], pb[0][2]
-        m10, m11, m12 = pb[1][0], pb[1][1] + vg, pb[1][2]
-        m20, m21, m22 = pb[2][0], pb[2][1], pb[2][2] + vg
-        rows = self._t_and_rates()[0].tolist()
-        sd_rate = []
-        for a, b, c in rows:
-            v = (a * (m00 * a + m01 * b + m02 * c) + b * (m10 * a + m11 * b + m12 * c)
-                 + c * (m20 * a + m21 * b + m22 * c))
-            sd_rate.append(math.sqrt(v) if v > 0.0 else (v if v != v else 0.0))
-        d = p.diagonal().tolist()
-
-        def sd(v: float) -> float:
-            return math.sqrt(v) if v > 0.0 else (v if v != v else 0.0)  # NaN stays NaN
-
-        return [fill, fill, x[IZ], x[IPHI], x[ITHETA], x[IPSI],
-                fill, fill, x[IW], rates[0], rates[1], rates[2],
-                fill, fill, sd(d[IZ]), sd(d[IPHI]), sd(d[ITHETA]), sd(d[IPSI]),
-                fill, fill, sd(d[IW]), sd_rate[0], sd_rate[1], sd_rate[2]]
+        return _flat(self._x, self._P, self._w, self._var_g, fill)
 
     def __repr__(self) -> str:
         return f"Estimate(t={self._t!r}, eta={self.eta!r}, eta_dot={self.eta_dot!r})"
@@ -581,6 +564,44 @@ class Estimate:
         return eta, eta_dot
 
 
+def _sd(values: tuple[float, ...]) -> list[float]:
+    """√ of variances; a negative rounding reads as 0 and NaN stays NaN."""
+    try:
+        return list(map(math.sqrt, values))  # the usual case: all non-negative or NaN
+    except ValueError:
+        return [math.sqrt(v) if v > 0.0 else (v if v != v else 0.0) for v in values]
+
+
+def _flat(
+    x: NDArray[np.float64], p: NDArray[np.float64], w: Any, var_g: float | None, fill: float
+) -> list[float]:
+    """:meth:`Estimate.flat` of the state (x, P) and the latest gyro sample ``w`` (or None)."""
+    z, zd, phi, theta, psi, _, _, _, bx, by, bz = x.tolist()
+    vz, vw, vphi, vtheta, vpsi, m00, m01, m02, m10, m11, m12, m20, m21, m22 = (
+        p.take(_OUT_IDX).tolist()
+    )
+    sf, cf = math.sin(phi), math.cos(phi)
+    st, ct = math.sin(theta), math.cos(theta)
+    # T(Θ̂) = [[1, t01, t02], [0, cf, −sf], [0, t21, t22]], eq. (2).
+    t01, t02, t21, t22 = sf * st / ct, cf * st / ct, sf / ct, cf / ct
+    if w is None:
+        wx, wy, wz = -bx, -by, -bz
+    else:
+        wx, wy, wz = w[0] - bx, w[1] - by, w[2] - bz
+    # The variances of the Euler rates: diag T (P_bg + σ_g² I) Tᵀ, row by row.
+    if var_g is not None:
+        m00, m11, m22 = m00 + var_g, m11 + var_g, m22 + var_g
+    v0 = (m00 + m01 * t01 + m02 * t02 + t01 * (m10 + m11 * t01 + m12 * t02)
+          + t02 * (m20 + m21 * t01 + m22 * t02))
+    v1 = cf * (m11 * cf - m12 * sf) - sf * (m21 * cf - m22 * sf)
+    v2 = t21 * (m11 * t21 + m12 * t22) + t22 * (m21 * t21 + m22 * t22)
+    sz, sw, sphi, stheta, spsi, s0, s1, s2 = _sd((vz, vw, vphi, vtheta, vpsi, v0, v1, v2))
+    return [fill, fill, z, phi, theta, psi,
+            fill, fill, zd, wx + t01 * wy + t02 * wz, cf * wy - sf * wz, t21 * wy + t22 * wz,
+            fill, fill, sz, sphi, stheta, spsi,
+            fill, fill, sw, s0, s1, s2]
+
+
 # ------------------------------------------------------------------ the filter
 
 
@@ -603,8 +624,15 @@ def _tilt(fx: float, fy: float, fz: float) -> tuple[float, float, NDArray[np.flo
     return phi, theta, np.array(g).reshape(2, 3)
 
 
-# Flat indices into H (2×11) of the tilt update's non-zero entries: φ, θ, b_a.
-_H_TILT_IDX = np.array([r * DIM_X + c for r in (0, 1) for c in (IPHI, ITHETA, 5, 6, 7)])
+# Flat indices into Haug = [H | −I] (2×13) of the tilt update's non-zero entries
+# of H: φ, θ, b_a.
+_H_TILT_IDX = np.array([r * (DIM_X + 2) + c for r in (0, 1) for c in (IPHI, ITHETA, 5, 6, 7)])
+
+
+def _imu_lists(accel: Any, gyro: Any) -> tuple[list[float], list[float]]:
+    """An IMU sample's accel and gyro as two lists of 3 floats."""
+    return (np.asarray(accel, dtype=float).reshape(3).tolist(),
+            np.asarray(gyro, dtype=float).reshape(3).tolist())
 
 
 def _last_update_attribute(name: str) -> property:
@@ -625,10 +653,20 @@ def _last_update_attribute(name: str) -> property:
 class NavigationEKF(ExtendedKalmanFilter):
     """Depth / attitude / bias navigation filter on filterpy's ExtendedKalmanFilter.
 
-    The filterpy machinery is used as is: :meth:`predict` (with ``F`` and ``Q``
-    set each step and :meth:`predict_x` overridden for the nonlinear
-    propagation) and :meth:`update` (with per-sensor H, h and R, and wrapped
-    angle residuals). ``x`` is a 1-D array of length 11 (see :data:`STATE_NAMES`).
+    filterpy's filter, with its state variables authoritative: ``x`` (a 1-D
+    array of length 11, see :data:`STATE_NAMES`), ``P``, ``F``, ``Q``, ``K``,
+    ``y``, ``S``, ``SI``, ``z``, ``x_prior``, ``P_prior``, ``x_post``,
+    ``P_post`` hold filterpy's meanings after every predict and update.
+    :meth:`predict_x` is overridden for the nonlinear propagation (filterpy's
+    documented extension point). The covariance steps are filterpy's equations,
+    P = F P Fᵀ + Q and the Joseph-form update
+    P = (I − K H) P (I − K H)ᵀ + K R Kᵀ with K = P Hᵀ S⁻¹, evaluated in the
+    form that fits each sensor (H = e_iᵀ for depth and heading, five non-zero
+    columns for tilt) instead of through filterpy's generic ``update``, whose
+    deep copies, generic products and ``linalg.inv`` of a 1×1 S cost several
+    times the filter's own arithmetic at 100 Hz; ``S``, ``SI``, ``y``, ``z``
+    and ``Q`` are built only when read. tests/test_ekf.py holds both against
+    filterpy's own ``predict`` and ``update`` on the same F, Q, H, R.
 
     Parameters
     ----------
@@ -668,8 +706,10 @@ class NavigationEKF(ExtendedKalmanFilter):
             self.x = x0a.copy()
             self.P = p0a.copy()
         self.t: float | None = None if t0 is None else float(t0)
-        self._imu_prev: ImuSample | None = None
-        self._imu_last: ImuSample | None = None
+        # The IMU samples at the start of the next interval and the latest one,
+        # as (accel, gyro) lists of 3 floats.
+        self._u_prev: tuple[list[float], list[float]] | None = None
+        self._u_last: tuple[list[float], list[float]] | None = None
         self._n_imu = 0
         self._tilt_every = max(1, round(c.imu_rate / c.tilt_rate))
         # Per-sample white-noise variances of the IMU, ND² · f_s (see sensors).
@@ -683,29 +723,47 @@ class NavigationEKF(ExtendedKalmanFilter):
                 np.full(3, c.gyro_bias_random_walk**2),
             )
         )
-        self._r_depth = np.array([[c.depth_noise**2]])
-        self._r_heading = np.array([[c.heading_noise**2]])
         p = c.gate_probability
         self._gate = {m: (math.inf if p >= 1.0 else float(chi2.ppf(p, m))) for m in (1, 2)}
-        self._h_depth = np.zeros((1, DIM_X))
-        self._h_depth[0, IZ] = 1.0
-        self._h_heading = np.zeros((1, DIM_X))
-        self._h_heading[0, IPSI] = 1.0
-        self._eye = np.eye(DIM_X)
         # The prediction's covariance step as one product (see predict):
-        # Fa = [F | G' | E_b] (11×23), Pa = blkdiag(P, Σ_u, Q_b) (23×23), so that
-        # Fa Pa Faᵀ = F P Fᵀ + G' Σ_u G'ᵀ + E_b Q_b E_bᵀ with G' = −G = F[:, 5:11]
-        # (∂ẋ/∂u = −∂ẋ/∂b), i.e. F P Fᵀ + Q. Only the entries of Fa that depend
-        # on the interval are written each step (_FA_IDX).
+        # Fa = [F | G' | E_b] (11×23), Pa = blkdiag(P, Σ_u, Q_b / Δt) (23×23), so
+        # that Fa Pa Faᵀ = F P Fᵀ + G' Σ_u G'ᵀ + E_b (Q_b / Δt) E_bᵀ with
+        # G' = −G = F[:, 5:11] on rows 0-4 (∂ẋ/∂u = −∂ẋ/∂b; its rows 5-10 are
+        # zero) and E_b = √Δt on the bias rows, i.e. F P Fᵀ + Q. Fa is built as
+        # Ia + (I + Δt A)² CH (see _propagate) with
+        # Ia = [I/2 | −I/2 on rows 5-10 | E_b], which takes out the identity
+        # rows 5-10 of (I + Δt A)² from G'.
         self._fa = np.zeros((DIM_X, _NA))
-        self._fa[:, :DIM_X] = np.eye(DIM_X)
-        self._fa[5:, 17:] = np.eye(6)
-        self._fa_flat = self._fa.reshape(-1)
+        self._fa[:, :DIM_X] = _EYE
+        self._ia = np.zeros((DIM_X, _NA))
+        self._ia[:, :DIM_X] = 0.5 * _EYE
+        self._ia[5:, DIM_X:17] = -0.5 * np.eye(6)
+        # The diagonal of E_b in Ia, a strided view: (5, 17), (6, 18), ...
+        self._ia_eb = self._ia.reshape(-1)[5 * _NA + 17 :: _NA + 1]
+        self._g = np.eye(DIM_X)  # I + Δt A, written on _A_IDX
+        self._g_flat = self._g.reshape(-1)
         self._pa = np.zeros((_NA, _NA))
         self._pa[11:17, 11:17] = np.diag(self._var_u)
-        self._pa_dt: float | None = None  # the dt of the Q_b block of Pa
+        self._pa[17:, 17:] = np.diag(self._q_bias_rate[5:])
+        self._dt_b = math.nan  # the interval of E_b in Ia (see _DT_RTOL)
         self._fresh = False  # F, Q (in Fa, Pa) are those of the interval just set
-        self._prev_u: tuple[Any, list[float], list[float]] | None = None
+        # The Joseph-form products of the updates (see _update_unit, update_tilt):
+        # [I | 0] and the rows [e_iᵀ, −1] of M = [I − K H | K] for H = e_iᵀ, and
+        # blkdiag(P, R) for the depth and heading R.
+        self._m1_eye = np.eye(DIM_X, DIM_X + 1)
+        self._m1_row = {i: np.append(_EYE[i], -1.0)[None, :] for i in (IZ, IPSI)}
+        self._p1a = {}
+        for i, r in ((IZ, c.depth_noise**2), (IPSI, c.heading_noise**2)):
+            self._p1a[i] = np.zeros((DIM_X + 1, DIM_X + 1))
+            self._p1a[i][DIM_X, DIM_X] = r
+        # The tilt update: Haug = [H | −I] (2×13), written in place on the
+        # non-zero entries of H, so that [I | 0] − K Haug = [I − K H | K].
+        self._haug = np.zeros((2, DIM_X + 2))
+        self._haug[:, DIM_X:] = -np.eye(2)
+        self._haug_flat = self._haug.reshape(-1)
+        self._ht = self._haug[:, :DIM_X].T  # Hᵀ, a view
+        self._m2_eye = np.eye(DIM_X, DIM_X + 2)
+        self._p2a = np.zeros((DIM_X + 2, DIM_X + 2))
         self._r_depth_f = c.depth_noise**2
         self._r_heading_f = c.heading_noise**2
         self._gravity = c.gravity
@@ -725,7 +783,10 @@ class NavigationEKF(ExtendedKalmanFilter):
     def _derivative(
         self, x: NDArray[np.float64], f: NDArray[np.float64], w: NDArray[np.float64]
     ) -> NDArray[np.float64]:
-        """ẋ(x, u) for u = (f_m, ω_m); biases have zero mean derivative."""
+        """ẋ(x, u) for u = (f_m, ω_m); biases have zero mean derivative.
+
+        The reference form of the model: :meth:`predict_x` evaluates it on floats.
+        """
         phi, theta = x[IPHI], x[ITHETA]
         sf, cf = math.sin(phi), math.cos(phi)
         st, ct = math.sin(theta), math.cos(theta)
@@ -744,7 +805,11 @@ class NavigationEKF(ExtendedKalmanFilter):
     def _jacobians(
         self, x: NDArray[np.float64], f: NDArray[np.float64], w: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """A = ∂ẋ/∂x and B = ∂ẋ/∂u (u = [f_m, ω_m]) at (x, u)."""
+        """A = ∂ẋ/∂x and B = ∂ẋ/∂u (u = [f_m, ω_m]) at (x, u).
+
+        The reference form: :meth:`_propagate` writes Δt A from it entry by entry, and
+        F and G follow from A and B (tests/test_ekf.py holds them equal).
+        """
         phi, theta = x[IPHI], x[ITHETA]
         sf, cf = math.sin(phi), math.cos(phi)
         st, ct = math.sin(theta), math.cos(theta)
@@ -799,7 +864,7 @@ class NavigationEKF(ExtendedKalmanFilter):
         if self._fresh:
             g = self._fa[:, DIM_X:17]
             q = (g * self._var_u) @ g.T
-            q[_DIAG] += self._pa_dt * self._q_bias_rate
+            q[_DIAG] += self._dt_b * self._q_bias_rate
             return q
         return self._Q
 
@@ -829,7 +894,7 @@ class NavigationEKF(ExtendedKalmanFilter):
         pa = self._pa
         pa[:DIM_X, :DIM_X] = self.P
         fa = self._fa
-        self.P = (fa @ pa) @ fa.T
+        self.P = fa.dot(pa).dot(fa.T)
         # The filter never writes x or P in place (reset_channel copies first),
         # so the prior can share them.
         self.x_prior = self.x
@@ -840,44 +905,51 @@ class NavigationEKF(ExtendedKalmanFilter):
 
         Parameters
         ----------
-        u : tuple (dt, imu_prev, imu)
+        u : tuple (dt, imu_prev, imu) or (dt, imu_prev, imu, at_x)
             Interval length (s) and the IMU samples at its start and end; the
             samples may also be given as (accel, gyro) lists of floats.
+            :meth:`_propagate` adds ``at_x = (x.tolist(), sin φ, cos φ, sin θ,
+            cos θ)``, which it has computed already.
         """
-        dt, prev, cur = u
-        pf, pw = (prev.accel, prev.gyro) if isinstance(prev, ImuSample) else prev
-        cf_, cw = (cur.accel, cur.gyro) if isinstance(cur, ImuSample) else cur
-        if isinstance(pf, np.ndarray):
-            pf, pw = pf.tolist(), pw.tolist()
-        if isinstance(cf_, np.ndarray):
-            cf_, cw = cf_.tolist(), cw.tolist()
-        x = self.x.tolist()
+        if len(u) == 4:
+            dt, (pf, pw), (cf_, cw), (x, sf, cf, st, ct) = u
+        else:
+            dt, prev, cur = u
+            pf, pw = (prev.accel, prev.gyro) if isinstance(prev, ImuSample) else prev
+            cf_, cw = (cur.accel, cur.gyro) if isinstance(cur, ImuSample) else cur
+            if isinstance(pf, np.ndarray):
+                pf, pw = pf.tolist(), pw.tolist()
+            if isinstance(cf_, np.ndarray):
+                cf_, cw = cf_.tolist(), cw.tolist()
+            x = self.x.tolist()
+            sf, cf = math.sin(x[IPHI]), math.cos(x[IPHI])
+            st, ct = math.sin(x[ITHETA]), math.cos(x[ITHETA])
         g0 = self._gravity
         # ẋ(x, u) on floats, the operations of _derivative in its order (bit-identical).
         z, w, phi, theta, psi, bax, bay, baz, bgx, bgy, bgz = x
-        sf, cf = math.sin(phi), math.cos(phi)
-        st, ct = math.sin(theta), math.cos(theta)
         fx, fy, fz = pf[0] - bax, pf[1] - bay, pf[2] - baz
         wx, wy, wz = pw[0] - bgx, pw[1] - bgy, pw[2] - bgz
         a = sf * wy + cf * wz
-        k1 = (w, -st * fx + ct * sf * fy + ct * cf * fz + g0, wx + a * st / ct,
-              cf * wy - sf * wz, a / ct)
+        k1w, k1phi = -st * fx + ct * sf * fy + ct * cf * fz + g0, wx + a * st / ct
+        k1theta, k1psi = cf * wy - sf * wz, a / ct
         # x + dt k1 (the biases have zero derivative).
-        w2, phi2, theta2 = w + dt * k1[1], phi + dt * k1[2], theta + dt * k1[3]
+        w2, phi2, theta2 = w + dt * k1w, phi + dt * k1phi, theta + dt * k1theta
         sf, cf = math.sin(phi2), math.cos(phi2)
         st, ct = math.sin(theta2), math.cos(theta2)
         fx, fy, fz = cf_[0] - bax, cf_[1] - bay, cf_[2] - baz
         wx, wy, wz = cw[0] - bgx, cw[1] - bgy, cw[2] - bgz
         a = sf * wy + cf * wz
-        k2 = (w2, -st * fx + ct * sf * fy + ct * cf * fz + g0, wx + a * st / ct,
-              cf * wy - sf * wz, a / ct)
         h = 0.5 * dt
-        x[0] = z + h * (k1[0] + k2[0])
-        x[1] = w + h * (k1[1] + k2[1])
-        x[2] = _wrap(phi + h * (k1[2] + k2[2]))
-        x[3] = theta + h * (k1[3] + k2[3])
-        x[4] = _wrap(psi + h * (k1[4] + k2[4]))
-        self.x = np.array(x)
+        phi = phi + h * (k1phi + (wx + a * st / ct))
+        psi = psi + h * (k1psi + a / ct)
+        self.x = np.array((
+            z + h * (w + w2),
+            w + h * (k1w + (-st * fx + ct * sf * fy + ct * cf * fz + g0)),
+            phi if -_PI < phi <= _PI else _wrap(phi),
+            theta + h * (k1theta + (cf * wy - sf * wz)),
+            psi if -_PI < psi <= _PI else _wrap(psi),
+            bax, bay, baz, bgx, bgy, bgz,
+        ))
 
     def propagate(self, t: float, imu: ImuSample) -> None:
         """The prediction step from the filter's time to ``t`` with the IMU sample at ``t``.
@@ -899,23 +971,20 @@ class NavigationEKF(ExtendedKalmanFilter):
         PitchSingularityError
             If the pitch estimate reaches the Euler singularity.
         """
-        if self.t is None or self._imu_prev is None:
+        self._propagate(float(t), *_imu_lists(imu.accel, imu.gyro))
+
+    def _propagate(self, t: float, cf_: list[float], cw: list[float]) -> None:
+        """:meth:`propagate` on an IMU sample given as (accel, gyro) lists of floats."""
+        if self.t is None or self._u_prev is None:
             raise RuntimeError("propagate: the filter is not initialised (call step first)")
-        dt = float(t) - self.t
+        dt = t - self.t
         if not dt > 0.0:
             raise ValueError(f"EKF step at t = {t!r} s: time must advance (last {self.t!r} s)")
-        prev = self._imu_prev
-        pu = self._prev_u
-        if pu is None or pu[0] is not prev:
-            pu = (prev, np.asarray(prev.accel, float).tolist(),
-                  np.asarray(prev.gyro, float).tolist())
-        pf, pw = pu[1], pu[2]
-        cf_ = np.asarray(imu.accel, float).tolist()
-        cw = np.asarray(imu.gyro, float).tolist()
-        # A = ∂ẋ/∂x at x and the interval's mean input, as in _jacobians; then
-        # F = I + Δt A + Δt²/2 A² and G' = F[:, 5:11] = −(Δt B + Δt²/2 A B)
-        # written out on the non-zero entries (A is zero below row 4, and the
-        # products run over rows 1-3 of A only).
+        pf, pw = self._u_prev
+        # A = ∂ẋ/∂x at x and the interval's mean input, as in _jacobians, and
+        # F = I + Δt A + Δt²/2 A² = (I + (I + Δt A)²) / 2, G' = F[:, 5:11] =
+        # −(Δt B + Δt²/2 A B) on rows 0-4: with I + Δt A written on A's
+        # non-zero entries, Fa = [F | G' | E_b] = Ia + (I + Δt A)² CH.
         x = self.x.tolist()
         phi, theta = x[IPHI], x[ITHETA]
         sf, cf = math.sin(phi), math.cos(phi)
@@ -928,168 +997,69 @@ class NavigationEKF(ExtendedKalmanFilter):
         wz = 0.5 * (pw[2] + cw[2]) - x[10]
         a = sf * wy + cf * wz
         da = cf * wy - sf * wz
-        # dt·A, entry by entry (e_ij).
-        e12 = dt * (ct * cf * fy - ct * sf * fz)
-        e13 = dt * (-ct * fx - st * sf * fy - st * cf * fz)
-        e15, e16, e17 = dt * st, dt * -(ct * sf), dt * -(ct * cf)  # −k
-        e22, e23 = dt * (da * tt), dt * (a * sec * sec)
-        e28, e29, e2a = -dt, dt * -(sf * tt), dt * -(cf * tt)  # −T row 0
-        e32 = dt * -a
-        e39, e3a = dt * -cf, dt * sf  # −T row 1
-        e42, e43 = dt * (da * sec), dt * (a * tt * sec)
-        e49, e4a = dt * -(sf * sec), dt * -(cf * sec)  # −T row 2
-        # Rows 1-4 of (dt A)² on columns 2, 3, 8, 9, 10 (row 0 is dt × row 1 of dt A).
-        f02, f03 = 0.5 * (dt * e12), 0.5 * (dt * e13)
-        f05, f06, f07 = 0.5 * (dt * e15), 0.5 * (dt * e16), 0.5 * (dt * e17)
-        f12 = e12 + 0.5 * (e12 * e22 + e13 * e32)
-        f13 = e13 + 0.5 * (e12 * e23)
-        f18 = 0.5 * (e12 * e28)
-        f19 = 0.5 * (e12 * e29 + e13 * e39)
-        f1a = 0.5 * (e12 * e2a + e13 * e3a)
-        f22 = 1.0 + e22 + 0.5 * (e22 * e22 + e23 * e32)
-        f23 = e23 + 0.5 * (e22 * e23)
-        f28 = e28 + 0.5 * (e22 * e28)
-        f29 = e29 + 0.5 * (e22 * e29 + e23 * e39)
-        f2a = e2a + 0.5 * (e22 * e2a + e23 * e3a)
-        f32 = e32 + 0.5 * (e32 * e22)
-        f33 = 1.0 + 0.5 * (e32 * e23)
-        f38 = 0.5 * (e32 * e28)
-        f39 = e39 + 0.5 * (e32 * e29)
-        f3a = e3a + 0.5 * (e32 * e2a)
-        f42 = e42 + 0.5 * (e42 * e22 + e43 * e32)
-        f43 = e43 + 0.5 * (e42 * e23)
-        f48 = 0.5 * (e42 * e28)
-        f49 = e49 + 0.5 * (e42 * e29 + e43 * e39)
-        f4a = e4a + 0.5 * (e42 * e2a + e43 * e3a)
-        self._fa_flat[_FA_IDX] = (
-            dt, f02, f03, f05, f06, f07,
-            f12, f13, e15, e16, e17, f18, f19, f1a,
-            f22, f23, f28, f29, f2a,
-            f32, f33, f38, f39, f3a,
-            f42, f43, f48, f49, f4a,
-            f05, f06, f07, e15, e16, e17, f18, f19, f1a,
-            f28, f29, f2a, f38, f39, f3a, f48, f49, f4a,
+        ha, hs, hc = dt * a, dt * sf, dt * cf
+        # Δt A entry by entry: row 1 the heave channel (−k on b_a), rows 2-4 the
+        # Euler rates (−T(Θ) on b_g); the (2, 2) entry on the diagonal of I.
+        self._g_flat[_A_IDX] = (
+            dt,
+            ct * (hc * fy - hs * fz), -dt * (ct * fx + st * (sf * fy + cf * fz)),
+            dt * st, -ct * hs, -ct * hc,
+            1.0 + dt * (da * tt), ha * sec * sec, -dt, -hs * tt, -hc * tt,
+            -ha, -hc, hs,
+            dt * (da * sec), ha * tt * sec, -hs * sec, -hc * sec,
         )
-        if dt != self._pa_dt:
-            self._pa[17:, 17:] = np.diag(dt * self._q_bias_rate[5:])
-            self._pa_dt = dt
+        if not abs(dt - self._dt_b) <= _DT_RTOL * dt:
+            self._ia_eb[:] = math.sqrt(dt)
+            self._dt_b = dt
+        g = self._g
+        self._fa = self._ia + g.dot(g).dot(_CH)
         self._fresh = True
-        self.predict(u=(dt, (pf, pw), (cf_, cw)))
-        theta = self.x[ITHETA]
+        self.predict(u=(dt, (pf, pw), (cf_, cw), (x, sf, cf, st, ct)))
+        theta = self.x.item(ITHETA)
         if not abs(theta) < _HALF_PI - PITCH_MARGIN:
             raise PitchSingularityError(
                 f"EKF step at t = {t!r} s: pitch estimate {theta!r} rad reached the Euler "
                 "singularity (Assumption 1)"
             )
-        self.t = float(t)
-        self._imu_prev = imu
-        self._prev_u = (imu, cf_, cw)
+        self.t = t
+        self._u_prev = (cf_, cw)
 
     # ------------------------------------------------------------ the updates
 
-    def _gated_update(
-        self,
-        t: float,
-        sensor: str,
-        z: Any,
-        hx: Any,
-        h: Any,
-        r: Any,
-        angles: tuple[int, ...],
+    def _record(
+        self, t: float, sensor: str, nis: float, dof: int, accepted: bool, z0: float
     ) -> UpdateRecord:
-        """Gate on the NIS, then fuse (filterpy's EKF update equations, Joseph form).
-
-        Two forms: a scalar measurement of one state, h(x) = x[h] (``h`` an int;
-        ``z``, ``hx``, ``r`` floats), or a general one (``z``, ``hx`` arrays,
-        ``h`` the Jacobian, ``r`` the covariance).
-        """
-        if isinstance(h, int):
-            y = float(z) - hx
-            if angles:
-                y = _wrap(y)
-            s = float(self.P[h, h]) + r  # H P Hᵀ + R for H = e_hᵀ
-            dof = 1
-            nis = y * y / s
-            accepted = nis <= self._gate[1]
-            if accepted:
-                self._update_unit(h, float(z), y, s, r)
-            z0 = float(z)
-        else:
-            y = z - hx
-            for i in angles:
-                y[i] = _wrap(y[i])
-            pht = self.P @ h.T
-            s_mat = h @ pht + r
-            (s00, s01), (s10, s11) = s_mat.tolist()
-            y0, y1 = y.tolist()
-            dof = len(z)
-            # NIS yᵀ S⁻¹ y in closed form (np.linalg.solve costs more than the gate).
-            det = s00 * s11 - s01 * s10
-            nis = (s11 * y0 * y0 - (s01 + s10) * y0 * y1 + s00 * y1 * y1) / det
-            accepted = nis <= self._gate[dof]
-            if accepted:
-                si = np.array([[s11 / det, -s01 / det], [-s10 / det, s00 / det]])
-                self._update_general(z, y, h, r, pht, s_mat, si)
-            z0 = float(z[0])
+        """Count and record one gated update; reset a channel after a run of rejections."""
         rec = UpdateRecord(float(t), sensor, nis, dof, accepted)
-        self.counts[sensor]["accepted" if accepted else "rejected"] += 1
         self.records.append(rec)
         if accepted:
+            self.counts[sensor]["accepted"] += 1
             self._rejected_run[sensor] = 0
         else:
-            self._rejected_run[sensor] += 1
-            if sensor != "tilt" and self._rejected_run[sensor] >= self.config.reset_after:
+            self.counts[sensor]["rejected"] += 1
+            run = self._rejected_run[sensor] = self._rejected_run[sensor] + 1
+            if sensor != "tilt" and run >= self.config.reset_after:
                 self.reset_channel(sensor, z0)
         return rec
 
     def _wrap_x(self) -> None:
         # Keep φ, ψ in (−π, π] after an update (x is a fresh array here).
         x = self.x
-        phi, psi = x[IPHI], x[IPSI]
+        phi, psi = x.item(IPHI), x.item(IPSI)
         if not -_PI < phi <= _PI:
-            x[IPHI] = _wrap(float(phi))
+            x[IPHI] = _wrap(phi)
         if not -_PI < psi <= _PI:
-            x[IPSI] = _wrap(float(psi))
+            x[IPSI] = _wrap(psi)
 
     def _set_update_results(self, z: Any, y: Any, s: Any, si: Any) -> None:
-        # filterpy's bookkeeping after an update; S, SI, y, z built on access.
+        # filterpy's bookkeeping after an update; S, SI, y, z built on access
+        # (floats for a scalar update, nested sequences for the tilt update).
         self._pending = (z, y, s, si)
         self.x_post = self.x
         self.P_post = self.P
         self._log_likelihood = None
         self._likelihood = None
         self._mahalanobis = None
-
-    def _update_unit(self, i: int, z: float, y: float, s: float, r: float) -> None:
-        """filterpy's update for H = e_iᵀ, the same operations without the generic products.
-
-        P Hᵀ is column i of P and H P Hᵀ + R is P_ii + r; K = P Hᵀ S⁻¹,
-        x += K y, P = (I − K H) P (I − K H)ᵀ + K R Kᵀ (Joseph form), with
-        I − K H the identity whose column i is e_i − K.
-        """
-        p = self.P
-        si = 1.0 / s
-        k = p[:, i : i + 1] * si
-        kv = k[:, 0]
-        self.K = k
-        self.x = self.x + kv * y
-        i_kh = self._eye.copy()
-        i_kh[:, i] -= kv
-        self.P = (i_kh @ p) @ i_kh.T + (k * r) * k.T
-        self._wrap_x()
-        self._set_update_results(z, y, s, si)
-
-    def _update_general(
-        self, z: Any, y: Any, h: Any, r: Any, pht: Any, s: Any, si: Any
-    ) -> None:
-        """filterpy's update with S, S⁻¹ and P Hᵀ already computed (by the gate)."""
-        k = pht @ si
-        self.K = k
-        self.x = self.x + k @ y
-        i_kh = self._eye - k @ h
-        self.P = (i_kh @ self.P) @ i_kh.T + (k @ r) @ k.T
-        self._wrap_x()
-        self._set_update_results(z, y, s, si)
 
     def _materialize_update(self) -> None:
         pending = self.__dict__.get("_pending")
@@ -1101,7 +1071,47 @@ class NavigationEKF(ExtendedKalmanFilter):
             self._z, self._y = np.array([z]), np.array([y])
             self._S, self._SI = np.array([[s]]), np.array([[si]])
         else:
-            self._z, self._y, self._S, self._SI = np.array(z), np.array(y), s, si
+            self._z, self._y = np.array(z), np.array(y)
+            self._S, self._SI = np.array(s), np.array(si)
+
+    def _update_scalar(
+        self, t: float, sensor: str, z: float, i: int, r: float, angle: bool
+    ) -> UpdateRecord:
+        """Gate on the NIS, then fuse a measurement of one state, h(x) = x[i], H = e_iᵀ.
+
+        P Hᵀ is column i of P and S = H P Hᵀ + R is the scalar P_ii + r, so the
+        gate's NIS y² / S and S⁻¹ = 1 / S need no matrix inversion.
+        """
+        y = z - self.x.item(i)
+        if angle:
+            y = _wrap(y)
+        s = self.P.item(i, i) + r
+        nis = y * y / s
+        accepted = nis <= self._gate[1]
+        if accepted:
+            self._update_unit(i, z, y, s, r)
+        return self._record(t, sensor, nis, 1, accepted, z)
+
+    def _update_unit(self, i: int, z: float, y: float, s: float, r: float) -> None:
+        """filterpy's update for H = e_iᵀ, the same equations without the generic products.
+
+        P Hᵀ is column i of P and H P Hᵀ + R is P_ii + r; K = P Hᵀ S⁻¹,
+        x += K y, and the Joseph form P = (I − K H) P (I − K H)ᵀ + K R Kᵀ as
+        the single product M blkdiag(P, R) Mᵀ with M = [I − K H | K] (11×12):
+        M is [I | 0] − K [e_iᵀ, −1], one outer product.
+        """
+        p = self.P
+        si = 1.0 / s
+        kv = p[:, i] * si
+        k = kv[:, None]
+        self.K = k
+        self.x = self.x + kv * y
+        m = self._m1_eye - k.dot(self._m1_row[i])
+        pa = self._p1a[i]
+        pa[:DIM_X, :DIM_X] = p
+        self.P = m.dot(pa).dot(m.T)
+        self._wrap_x()
+        self._set_update_results(z, y, s, si)
 
     def reset_channel(self, sensor: str, value: float) -> None:
         """Re-initialise the states a diverged sensor channel observes from its sample.
@@ -1154,7 +1164,7 @@ class NavigationEKF(ExtendedKalmanFilter):
         -------
         UpdateRecord
         """
-        return self._gated_update(t, "depth", depth, float(self.x[IZ]), IZ, self._r_depth_f, ())
+        return self._update_scalar(t, "depth", float(depth), IZ, self._r_depth_f, False)
 
     def update_heading(self, t: float, heading: float) -> UpdateRecord:
         """Fuse a heading sample: h(x) = ψ, R = σ_ψ², residual wrapped, gated.
@@ -1170,9 +1180,7 @@ class NavigationEKF(ExtendedKalmanFilter):
         -------
         UpdateRecord
         """
-        return self._gated_update(
-            t, "heading", heading, float(self.x[IPSI]), IPSI, self._r_heading_f, (0,)
-        )
+        return self._update_scalar(t, "heading", float(heading), IPSI, self._r_heading_f, True)
 
     def update_tilt(self, t: float, accel: ArrayLike) -> UpdateRecord | None:
         """Fuse the roll and pitch read by the accelerometer, if the vehicle is not accelerating.
@@ -1189,7 +1197,7 @@ class NavigationEKF(ExtendedKalmanFilter):
         UpdateRecord or None
             None when skipped because |‖f_m − b̂_a‖ − g| > ``tilt_accel_gate``.
         """
-        f0, f1, f2 = np.asarray(accel, dtype=float).tolist()
+        f0, f1, f2 = accel if type(accel) is list else np.asarray(accel, dtype=float).tolist()
         x = self.x.tolist()
         g0 = self._gravity
         cx, cy, cz = f0 - x[5], f1 - x[6], f2 - x[7]
@@ -1201,11 +1209,11 @@ class NavigationEKF(ExtendedKalmanFilter):
         st, ct = math.sin(x[ITHETA]), math.cos(x[ITHETA])
         # Predicted reading of a biased accelerometer at rest: −g Rᵀ e_z + b_a.
         phi_h, theta_h, gh = _tilt_f(g0 * st + x[5], -g0 * ct * sf + x[6], -g0 * ct * cf + x[7])
-        # H = G_hat ∂f̂/∂x: the φ and θ columns, and G_hat itself on b_a.
+        # H = G_hat ∂f̂/∂x: the φ and θ columns, and G_hat itself on b_a; written
+        # into Haug = [H | −I] on its non-zero entries.
         d_phi = (0.0, -g0 * ct * cf, g0 * ct * sf)
         d_theta = (g0 * ct, g0 * st * sf, g0 * st * cf)
-        h = np.zeros((2, DIM_X))
-        h.flat[_H_TILT_IDX] = (
+        self._haug_flat[_H_TILT_IDX] = (
             gh[0] * d_phi[0] + gh[1] * d_phi[1] + gh[2] * d_phi[2],
             gh[0] * d_theta[0] + gh[1] * d_theta[1] + gh[2] * d_theta[2],
             gh[0], gh[1], gh[2],
@@ -1215,20 +1223,36 @@ class NavigationEKF(ExtendedKalmanFilter):
         )
         # R = σ_a² G_m G_mᵀ.
         va = self._var_a
+        r00 = va * (gm[0] * gm[0] + gm[1] * gm[1] + gm[2] * gm[2])
         r01 = va * (gm[0] * gm[3] + gm[1] * gm[4] + gm[2] * gm[5])
-        r = np.array([
-            [va * (gm[0] * gm[0] + gm[1] * gm[1] + gm[2] * gm[2]), r01],
-            [r01, va * (gm[3] * gm[3] + gm[4] * gm[4] + gm[5] * gm[5])],
-        ])
-        return self._gated_update(
-            t,
-            "tilt",
-            np.array([phi_m, theta_m]),
-            np.array([phi_h, theta_h]),
-            h,
-            r,
-            (0, 1),
-        )
+        r11 = va * (gm[3] * gm[3] + gm[4] * gm[4] + gm[5] * gm[5])
+        y0, y1 = _wrap(phi_m - phi_h), _wrap(theta_m - theta_h)
+        # The gate: S = H P Hᵀ + R and the NIS yᵀ S⁻¹ y in closed form.
+        ht = self._ht
+        pht = self.P.dot(ht)
+        (a00, a01), (a10, a11) = ht.T.dot(pht).tolist()
+        s00, s01, s10, s11 = a00 + r00, a01 + r01, a10 + r01, a11 + r11
+        det = s00 * s11 - s01 * s10
+        nis = (s11 * y0 * y0 - (s01 + s10) * y0 * y1 + s00 * y1 * y1) / det
+        accepted = nis <= self._gate[2]
+        if accepted:
+            # filterpy's update on the gate's S⁻¹ (2×2, closed form) and P Hᵀ;
+            # the Joseph form as M blkdiag(P, R) Mᵀ, M = [I − K H | K] (see
+            # _update_unit).
+            si = [[s11 / det, -s01 / det], [-s10 / det, s00 / det]]
+            k = pht.dot(np.array(si))
+            self.K = k
+            self.x = self.x + k.dot((y0, y1))
+            m = self._m2_eye - k.dot(self._haug)
+            pa = self._p2a
+            pa[:DIM_X, :DIM_X] = self.P
+            pa[DIM_X:, DIM_X:] = ((r00, r01), (r01, r11))
+            self.P = m.dot(pa).dot(m.T)
+            self._wrap_x()
+            self._set_update_results(
+                (phi_m, theta_m), (y0, y1), ((s00, s01), (s10, s11)), si
+            )
+        return self._record(t, "tilt", nis, 2, accepted, phi_m)
 
     # ------------------------------------------------------------ the step
 
@@ -1269,6 +1293,62 @@ class NavigationEKF(ExtendedKalmanFilter):
         self.t = float(t)
         self.initialized = True
 
+    def advance(
+        self,
+        t: float,
+        accel: list[float] | None,
+        gyro: list[float] | None,
+        depth: float | None = None,
+        mag: float | None = None,
+    ) -> None:
+        """:meth:`step` on floats, without building the :class:`Estimate` (the loop's form).
+
+        The result is read from the filter: ``x``, ``P``, :meth:`flat`,
+        :attr:`records`. Raises as :meth:`step` does.
+
+        Parameters
+        ----------
+        t : float
+            Time of the samples, s (increasing from call to call).
+        accel, gyro : list of 3 float, or None
+            The IMU sample at ``t`` (e.g. an array's ``tolist()``); None holds
+            the last sample over the interval.
+        depth, mag : float or None
+            Depth (m) and heading (rad) samples, or None.
+        """
+        t = float(t)
+        if accel is None or gyro is None:
+            if self._u_last is None:
+                raise ValueError(f"EKF step at t = {t!r} s: the first step needs an IMU sample")
+            accel, gyro = self._u_last
+        tilt_due = True
+        if not self.initialized:
+            self.initialize(t, ImuSample(np.array(accel), np.array(gyro)), depth, mag)
+            # These samples were consumed by the initialisation: fusing them
+            # again would count the same information twice.
+            depth = mag = None
+            tilt_due = False
+            self._u_prev = (accel, gyro)
+        elif self._u_prev is None:
+            # Given x0/P0: the state is at t0 (or at this step if no t0).
+            self._u_prev = (accel, gyro)
+            if self.t is None:
+                self.t = t
+            elif t > self.t:
+                self._propagate(t, accel, gyro)
+            elif t < self.t:
+                raise ValueError(f"EKF step at t = {t!r} s: before t0 = {self.t!r} s")
+        else:
+            self._propagate(t, accel, gyro)
+        self._u_last = (accel, gyro)
+        self._n_imu += 1
+        if depth is not None:
+            self.update_depth(t, depth)
+        if mag is not None:
+            self.update_heading(t, mag)
+        if tilt_due and (self._n_imu - 1) % self._tilt_every == 0:
+            self.update_tilt(t, accel)
+
     def step(
         self,
         t: float,
@@ -1301,45 +1381,28 @@ class NavigationEKF(ExtendedKalmanFilter):
         PitchSingularityError
             The pitch estimate reached ±π/2.
         """
-        updates: list[UpdateRecord] = []
+        n = len(self.records)
         if imu is None:
-            if self._imu_last is None:
-                raise ValueError(f"EKF step at t = {t!r} s: the first step needs an IMU sample")
-            imu = self._imu_last
-        a, g = imu.accel, imu.gyro
-        if not (type(a) is np.ndarray and type(g) is np.ndarray and a.dtype == np.float64
-                and g.dtype == np.float64):
-            imu = ImuSample(np.asarray(a, dtype=float), np.asarray(g, dtype=float))
-        tilt_due = True
-        if not self.initialized:
-            self.initialize(t, imu, depth, mag)
-            # These samples were consumed by the initialisation: fusing them
-            # again would count the same information twice.
-            depth = mag = None
-            tilt_due = False
-            self._imu_prev = imu
-        elif self._imu_prev is None:
-            # Given x0/P0: the state is at t0 (or at this step if no t0).
-            self._imu_prev = imu
-            if self.t is None:
-                self.t = float(t)
-            elif float(t) > self.t:
-                self.propagate(t, imu)
-            elif float(t) < self.t:
-                raise ValueError(f"EKF step at t = {t!r} s: before t0 = {self.t!r} s")
+            self.advance(t, None, None, depth, mag)
         else:
-            self.propagate(t, imu)
-        self._imu_last = imu
-        self._n_imu += 1
-        if depth is not None:
-            updates.append(self.update_depth(t, depth))
-        if mag is not None:
-            updates.append(self.update_heading(t, mag))
-        if tilt_due and (self._n_imu - 1) % self._tilt_every == 0:
-            rec = self.update_tilt(t, imu.accel)
-            if rec is not None:
-                updates.append(rec)
-        return self.estimate(tuple(updates))
+            self.advance(t, *_imu_lists(imu.accel, imu.gyro), depth, mag)
+        return self.estimate(tuple(self.records[n:]))
+
+    def flat(self, fill: float = 0.0) -> list[float]:
+        """:meth:`Estimate.flat` of the current state, without building the Estimate.
+
+        Parameters
+        ----------
+        fill : float
+            Value of the not-estimated x, y entries.
+
+        Returns
+        -------
+        list of 24 float
+            η̂, η̂̇, σ(η̂), σ(η̂̇).
+        """
+        w = None if self._u_last is None else self._u_last[1]
+        return _flat(self.x, self.P, w, self._var_g, fill)
 
     def estimate(self, updates: tuple[UpdateRecord, ...] = ()) -> Estimate:
         """The current :class:`Estimate` (η̂, η̂̇ and their covariances).
@@ -1355,12 +1418,11 @@ class NavigationEKF(ExtendedKalmanFilter):
         """
         # Copies: the filter replaces x and P rather than writing them, but a
         # caller may write into its own state. The rest is computed on access.
-        imu = self._imu_last
         return Estimate._lazy(
             float(self.t) if self.t is not None else math.nan,
             self.x.copy(),
             self.P.copy(),
-            None if imu is None else imu.gyro,
+            None if self._u_last is None else self._u_last[1],
             self._var_g,
             updates,
         )

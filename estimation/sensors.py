@@ -76,6 +76,9 @@ child of the user's seed whose spawn key is derived from the channel's *name*
 and changing one sensor's figures or rate leaves every other sensor's noise
 sequence unchanged. Each channel draws the same number of normals per sample
 whatever its figures, so a noise figure scales the sequence instead of shifting it.
+A channel draws its normals a chunk at a time (one ``standard_normal`` call per
+256 samples) and serves them in stream order, so sample-by-sample and block
+sampling, in any mix, give the same measurements bit for bit.
 """
 
 from __future__ import annotations
@@ -398,6 +401,55 @@ def _rng(seed: int | np.random.SeedSequence, name: str) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(channel_seed(seed, name)))
 
 
+class _Normals:
+    """A channel's scaled standard normals σ w, drawn from its own Generator a chunk at a time.
+
+    ``Generator.standard_normal`` fills its output one normal after the other from
+    the stream (row-major for a 2-D shape), so the k-th normal served here is the
+    stream's k-th normal however the draws are chunked, and σ w is the same IEEE
+    product whether numpy or Python forms it: :meth:`next` and :meth:`take` are
+    bit-identical to drawing ``width`` normals per sample with one call each and
+    scaling them. Drawing ahead costs one ``standard_normal`` call (~1 µs) per
+    chunk instead of one per sample.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The channel's stream; nothing else may draw from it.
+    scale : float or sequence of float
+        σ of each of the ``width`` normals of a sample (one float: width 1,
+        served as floats; a sequence: served as lists of floats).
+    chunk : int
+        Samples drawn at a time (the first draw happens at the first sample).
+    """
+
+    def __init__(self, rng: np.random.Generator, scale: Any, chunk: int = 256) -> None:
+        self._rng = rng
+        self._scale = np.asarray(scale, dtype=float)
+        self._tail: tuple[int, ...] = self._scale.shape
+        self._chunk = chunk
+        self._rows: Any = iter(())  # the drawn samples not yet served
+
+    def next(self) -> Any:
+        """The next sample: a float (width 1) or a list of ``width`` floats."""
+        try:
+            return next(self._rows)
+        except StopIteration:
+            self._rows = iter(self.take(self._chunk).tolist())
+            return next(self._rows)
+
+    def take(self, n: int) -> NDArray[np.float64]:
+        """The next ``n`` samples as an array, (n,) or (n, width)."""
+        held = list(self._rows)
+        self._rows = iter(held[n:])
+        if len(held) >= n:
+            return np.array(held[:n], dtype=float).reshape((n, *self._tail))
+        fresh = self._rng.standard_normal((n - len(held), *self._tail)) * self._scale
+        if not held:
+            return fresh
+        return np.concatenate((np.array(held, dtype=float).reshape((-1, *self._tail)), fresh))
+
+
 def _quantise(x: NDArray[np.float64], step: float) -> NDArray[np.float64]:
     # Round to the nearest LSB, as the ADC's transfer function does.
     return np.round(x / step) * step if step > 0.0 else x
@@ -521,9 +573,9 @@ class _BiasedChannel:
         rate: float,
         resolution: float,
     ) -> None:
-        self._rng = rng
-        self._sigma = sigma
-        self._walk_step = walk / math.sqrt(rate)  # σ_bw √Δt
+        # Per sample: 3 white-noise terms σ w, then 3 bias steps σ_bw √Δt w.
+        walk_step = walk / math.sqrt(rate)
+        self._noise = _Normals(rng, (sigma,) * 3 + (walk_step,) * 3)
         self._resolution = resolution
         # The bias of the *next* sample, as floats (the per-sample path works on floats).
         self._bias = [float(b) for b in bias]
@@ -540,16 +592,15 @@ class _BiasedChannel:
     def measure_one(self, ideal: Any) -> tuple[list[float], list[float]]:
         """One sample from the three ideal values, on floats.
 
-        Bit-identical to :meth:`measure` with n = 1: the same six normals (one
-        ``standard_normal(6)`` draw is the row-major (1, 6) draw), and the same
-        IEEE operations in the same order (ideal + bias + σ w; bias + σ_bw √Δt w).
+        Bit-identical to :meth:`measure` with n = 1: the same six normals (the next
+        row of the stream, see :class:`_Normals`), and the same IEEE operations in
+        the same order (ideal + bias + σ w; bias + σ_bw √Δt w).
         """
-        w = self._rng.standard_normal(6).tolist()
+        n0, n1, n2, n3, n4, n5 = self._noise.next()
         b0, b1, b2 = bias = self._bias
         i0, i1, i2 = ideal
-        s, ws = self._sigma, self._walk_step
-        out = [i0 + b0 + s * w[0], i1 + b1 + s * w[1], i2 + b2 + s * w[2]]
-        self._bias = [b0 + ws * w[3], b1 + ws * w[4], b2 + ws * w[5]]
+        out = [i0 + b0 + n0, i1 + b1 + n1, i2 + b2 + n2]
+        self._bias = [b0 + n3, b1 + n4, b2 + n5]
         res = self._resolution
         if res > 0.0:
             out = [_quantise_scalar(v, res) for v in out]
@@ -559,18 +610,19 @@ class _BiasedChannel:
         self, ideal: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         n = ideal.shape[0]
-        # One (n, 6) draw: columns 0-2 white noise, 3-5 bias increments. Row-major,
-        # so n calls with n = 1 consume the stream exactly as one call with n.
-        w = self._rng.standard_normal((n, 6))
+        # n rows of 6 scaled normals: columns 0-2 white noise σ w, 3-5 bias
+        # increments; the stream's next 6 n normals, as n calls of measure_one
+        # consume them.
+        w = self._noise.take(n)
         steps = np.empty((n + 1, 3))
         steps[0] = self._bias
-        steps[1:] = self._walk_step * w[:, 3:]
+        steps[1:] = w[:, 3:]
         # Sequential cumsum: the same additions, in the same order, as a loop of
         # b += step, so block and sample-by-sample use are bit-identical.
         path = np.cumsum(steps, axis=0)
         bias = path[:n]
         self._bias = path[n].tolist()
-        out = _quantise(ideal + bias + self._sigma * w[:, :3], self._resolution)
+        out = _quantise(ideal + bias + w[:, :3], self._resolution)
         return out, bias
 
 
@@ -624,10 +676,18 @@ class Imu:
         """True gyro bias of the last sample, rad/s (before any: the initial one)."""
         return np.array(self._last_bg, dtype=float)
 
-    def measure_one(self, specific_force: Any, angular_rate: Any) -> ImuSample:
-        """:meth:`measure` on three-element sequences, bit-identical and cheaper."""
+    def measure_values(self, specific_force: Any, angular_rate: Any) -> tuple[list, list]:
+        """:meth:`measure` on three-element sequences of floats, returning lists.
+
+        The cheapest form (the navigation block's): bit-identical to :meth:`measure`.
+        """
         accel, self._last_ba = self._accel.measure_one(specific_force)
         gyro, self._last_bg = self._gyro.measure_one(angular_rate)
+        return accel, gyro
+
+    def measure_one(self, specific_force: Any, angular_rate: Any) -> ImuSample:
+        """:meth:`measure` on three-element sequences, bit-identical and cheaper."""
+        accel, gyro = self.measure_values(specific_force, angular_rate)
         return ImuSample(np.array(accel), np.array(gyro))
 
     def measure(self, specific_force: ArrayLike, angular_rate: ArrayLike) -> ImuSample:
@@ -688,7 +748,7 @@ class DepthSensor:
 
     def __init__(self, config: DepthConfig, seed: int | np.random.SeedSequence) -> None:
         self.config = config
-        self._rng = _rng(seed, "depth")
+        self._noise = _Normals(_rng(seed, "depth"), config.noise)
 
     def measure(self, depth: float) -> float:
         """One depth sample.
@@ -704,10 +764,10 @@ class DepthSensor:
             ``depth + offset + noise``, quantised if ``resolution > 0``, m.
         """
         c = self.config
-        # Bit-identical to measure_series on one value: a scalar draw is the
-        # stream's next normal, and (z + offset) + σ w in the same order.
-        v = float(depth) + c.offset + c.noise * self._rng.standard_normal()
-        return _quantise_scalar(v, c.resolution)
+        # Bit-identical to measure_series on one value: the stream's next normal,
+        # and (z + offset) + σ w in the same order.
+        v = float(depth) + c.offset + self._noise.next()
+        return _quantise_scalar(v, c.resolution) if c.resolution > 0.0 else v
 
     def measure_series(self, depth: ArrayLike) -> NDArray[np.float64]:
         """Consecutive samples, bit-identical to repeated :meth:`measure` calls.
@@ -724,7 +784,7 @@ class DepthSensor:
         z = np.asarray(depth, dtype=float).reshape(-1)
         c = self.config
         return _quantise(
-            z + c.offset + c.noise * self._rng.standard_normal(z.shape[0]), c.resolution
+            z + c.offset + self._noise.take(z.shape[0]), c.resolution
         )
 
 
@@ -751,7 +811,7 @@ class Magnetometer:
 
     def __init__(self, config: MagnetometerConfig, seed: int | np.random.SeedSequence) -> None:
         self.config = config
-        self._rng = _rng(seed, "magnetometer")
+        self._noise = _Normals(_rng(seed, "magnetometer"), config.heading_noise)
 
     def measure(self, heading: float) -> float:
         """One heading sample.
@@ -768,7 +828,7 @@ class Magnetometer:
         """
         c = self.config
         hx, hy = c.hard_iron
-        noise = c.heading_noise * self._rng.standard_normal()
+        noise = self._noise.next()  # σ_ψ w
         # numpy's ufuncs on a float, not math's: the same sin/cos/arctan2 as the
         # series, which may differ from libm's in the last bit.
         psi = float(heading)
@@ -791,7 +851,7 @@ class Magnetometer:
         psi = np.asarray(heading, dtype=float).reshape(-1)
         c = self.config
         hx, hy = c.hard_iron
-        noise = c.heading_noise * self._rng.standard_normal(psi.shape[0])
+        noise = self._noise.take(psi.shape[0])
         raw = np.arctan2(np.sin(psi) - hy, np.cos(psi) + hx) + c.heading_offset + noise
         return np.asarray(wrap_angle(raw), dtype=float).reshape(-1)
 
@@ -909,32 +969,59 @@ class SensorSuite:
         Measurements
         """
         t = float(t)
+        f, w = signals.specific_force, signals.angular_rate
+        accel, gyro, depth, mag = self.sample_values(
+            t,
+            signals.depth,
+            f.tolist() if isinstance(f, np.ndarray) else f,
+            w.tolist() if isinstance(w, np.ndarray) else w,
+            signals.heading,
+        )
+        imu = None if accel is None else ImuSample(np.array(accel), np.array(gyro))
+        return Measurements(t, imu, depth, mag)
+
+    def sample_values(
+        self, t: float, depth: float, specific_force: Any, angular_rate: Any, heading: float
+    ) -> tuple[list[float] | None, list[float] | None, float | None, float | None]:
+        """:meth:`sample` on floats, without building sample objects (the loop's form).
+
+        Parameters
+        ----------
+        t : float
+            Time, s (non-decreasing from call to call, t ≥ 0).
+        depth, heading : float
+            Ideal depth (m) and yaw (rad).
+        specific_force, angular_rate : sequence of 3 float
+            Ideal f_b (m/s²) and ω (rad/s).
+
+        Returns
+        -------
+        (accel, gyro, depth, mag)
+            Lists of 3 floats (or None when no IMU sample is due) and floats (or
+            None); the same samples, bit for bit, as :meth:`sample` at ``t``.
+        """
         last = self._last
+        rates = self._rates
         # The schedule inline (see _due): this runs at the IMU rate in the loop.
-        k = math.floor(t * self._rates[0] + _SCHEDULE_EPS)
+        k = math.floor(t * rates[0] + _SCHEDULE_EPS)
         if k > last["imu"]:
             last["imu"] = k
-            f, w = signals.specific_force, signals.angular_rate
-            if isinstance(f, np.ndarray):
-                f = f.tolist()
-            if isinstance(w, np.ndarray):
-                w = w.tolist()
-            imu = self.imu.measure_one(f, w)
+            accel, gyro = self.imu.measure_values(specific_force, angular_rate)
         else:
-            imu = None
-        k = math.floor(t * self._rates[1] + _SCHEDULE_EPS)
+            accel = gyro = None
+        k = math.floor(t * rates[1] + _SCHEDULE_EPS)
         if k > last["depth"]:
             last["depth"] = k
-            depth = self.depth.measure(signals.depth)
+            z = self.depth.measure(depth)
         else:
-            depth = None
-        k = math.floor(t * self._rates[2] + _SCHEDULE_EPS)
+            z = None
+        k = math.floor(t * rates[2] + _SCHEDULE_EPS)
         if k > last["magnetometer"]:
             last["magnetometer"] = k
-            mag = self.magnetometer.measure(signals.heading)
+            mag = self.magnetometer.measure(heading)
         else:
             mag = None
-        return Measurements(t, imu, depth, mag)
+        return accel, gyro, z, mag
 
     def sample_series(
         self,

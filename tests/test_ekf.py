@@ -415,3 +415,162 @@ def test_config_validation_names_the_key() -> None:
         EkfConfig(reset_after=2.5)
     cfg = EkfConfig.from_sensors(SensorConfig.from_mapping({"depth": {"noise": 0.02}}))
     assert cfg.depth_noise == 0.02 and cfg.imu_rate == 100.0
+
+
+# ------------------------------------------- the fast paths are filterpy's equations
+
+
+def _warm(seconds: float = 12.0) -> tuple[NavigationEKF, object]:
+    """A filter run on the nominal motion (realistic x and P), and its measurements."""
+    sensors = SensorConfig(imu=ImuConfig(accel_bias=(0.1, -0.05, 0.1), gyro_bias=(5e-3, 0, 5e-3)))
+    series = measure(_motion(nominal_depth_yaw(), seconds), sensors, seed=5)
+    ekf = NavigationEKF(EkfConfig.from_sensors(sensors))
+    for i in range(len(series) - 1):
+        m = series.at(i)
+        ekf.step(m.t, imu=m.imu, depth=m.depth, mag=m.mag)
+    return ekf, series
+
+
+def _reference_filter(ekf: NavigationEKF) -> ExtendedKalmanFilter:
+    """A plain filterpy EKF holding a copy of ``ekf``'s x and P."""
+    ref = ExtendedKalmanFilter(dim_x=DIM_X, dim_z=1)
+    ref.x = ekf.x.copy()
+    ref.P = ekf.P.copy()
+    return ref
+
+
+def test_predict_is_filterpy_predict_with_the_model_jacobians() -> None:
+    """propagate: F, Q from A, B at the mean input (the reference _jacobians), P = F P Fᵀ + Q."""
+    ekf, series = _warm()
+    m_prev, m = series.at(len(series) - 2), series.at(len(series) - 1)
+    x0, p0, dt = ekf.x.copy(), ekf.P.copy(), m.t - ekf.t
+    ekf.propagate(m.t, m.imu)
+    c = ekf.config
+    mean_f = 0.5 * (m_prev.imu.accel + m.imu.accel)
+    mean_w = 0.5 * (m_prev.imu.gyro + m.imu.gyro)
+    a, b = ekf._jacobians(x0, mean_f, mean_w)
+    f_ref = np.eye(DIM_X) + dt * a + 0.5 * dt**2 * a @ a
+    g = (dt * np.eye(DIM_X) + 0.5 * dt**2 * a) @ b
+    sigma_u = np.diag([c.accel_noise_density**2 * c.imu_rate] * 3
+                      + [c.gyro_noise_density**2 * c.imu_rate] * 3)
+    q_b = dt * np.diag([0.0] * 5 + [c.accel_bias_random_walk**2] * 3
+                       + [c.gyro_bias_random_walk**2] * 3)
+    q_ref = g @ sigma_u @ g.T + q_b
+    np.testing.assert_allclose(ekf.F, f_ref, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ekf.Q, q_ref, rtol=1e-12, atol=1e-24)
+    # filterpy's own predict on those F, Q (predict_x overridden by the model's).
+    ref = _reference_filter(ekf)
+    ref.x, ref.P = x0, p0
+    ref.F, ref.Q = f_ref, q_ref
+    ExtendedKalmanFilter.predict(ref)
+    np.testing.assert_allclose(ekf.P, ref.P, rtol=1e-12, atol=1e-20)
+    # Heun's method on the reference derivative.
+    k1 = ekf._derivative(x0, m_prev.imu.accel, m_prev.imu.gyro)
+    k2 = ekf._derivative(x0 + dt * k1, m.imu.accel, m.imu.gyro)
+    np.testing.assert_allclose(ekf.x, x0 + 0.5 * dt * (k1 + k2), rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(ekf.x_prior, ekf.x)
+    np.testing.assert_array_equal(ekf.P_prior, ekf.P)
+
+
+@pytest.mark.parametrize(("sensor", "index", "offset"), [("depth", 0, 0.004),
+                                                          ("heading", 4, 0.01)])
+def test_scalar_updates_are_filterpy_updates(sensor: str, index: int, offset: float) -> None:
+    ekf, _ = _warm()
+    c = ekf.config
+    r = (c.depth_noise if sensor == "depth" else c.heading_noise) ** 2
+    z = float(ekf.x[index]) + offset
+    ref = _reference_filter(ekf)
+    h = np.zeros((1, DIM_X))
+    h[0, index] = 1.0
+    rec = getattr(ekf, f"update_{sensor}")(1.0, z)
+    ExtendedKalmanFilter.update(
+        ref, np.array([z]), lambda _x: h, lambda x: np.array([x[index]]), R=np.array([[r]]),
+        residual=lambda a, b: wrap_angle(a - b),
+    )
+    assert rec.accepted and rec.dof == 1
+    np.testing.assert_allclose(ekf.x, ref.x, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ekf.P, ref.P, rtol=1e-12, atol=1e-20)
+    np.testing.assert_allclose(ekf.K, ref.K, rtol=1e-12, atol=1e-20)
+    for name in ("y", "S", "SI", "z"):
+        np.testing.assert_allclose(getattr(ekf, name), getattr(ref, name), rtol=1e-12)
+    assert rec.nis == pytest.approx(float(ref.y @ ref.SI @ ref.y), rel=1e-12)
+
+
+def _tilt_of(f: np.ndarray) -> np.ndarray:
+    return np.array([math.atan2(-f[1], -f[2]), math.atan2(f[0], math.hypot(f[1], f[2]))])
+
+
+def test_tilt_update_is_the_filterpy_update() -> None:
+    """The 2-D tilt update against filterpy's, with H and R by finite differences."""
+    ekf, series = _warm()
+    c = ekf.config
+    f_m = series.at(len(series) - 1).imu.accel + np.array([0.02, -0.03, 0.0])
+
+    def hx(x: np.ndarray) -> np.ndarray:
+        # The reading of a biased accelerometer at rest, −g Rᵀ e_z + b_a, as a tilt.
+        phi, theta = x[2], x[3]
+        g = c.gravity
+        f = np.array([g * math.sin(theta), -g * math.cos(theta) * math.sin(phi),
+                      -g * math.cos(theta) * math.cos(phi)]) + x[5:8]
+        return _tilt_of(f)
+
+    def jac(fn, v: np.ndarray, eps: float = 1e-6) -> np.ndarray:
+        cols = []
+        for j in range(len(v)):
+            d = np.zeros(len(v))
+            d[j] = eps
+            cols.append((fn(v + d) - fn(v - d)) / (2 * eps))
+        return np.array(cols).T
+
+    g_m = jac(_tilt_of, f_m)
+    r = c.accel_noise_density**2 * c.imu_rate * g_m @ g_m.T
+    h = jac(hx, ekf.x)
+    ref = _reference_filter(ekf)
+    ref.dim_z = 2
+    rec = ekf.update_tilt(1.0, f_m)
+    ExtendedKalmanFilter.update(ref, _tilt_of(f_m), lambda _x: h, hx, R=r,
+                                residual=lambda a, b: wrap_angle(a - b))
+    assert rec is not None and rec.accepted and rec.dof == 2
+    np.testing.assert_allclose(ekf.x, ref.x, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ekf.P, ref.P, rtol=1e-6, atol=1e-14)
+    np.testing.assert_allclose(ekf.S, ref.S, rtol=1e-6)
+    np.testing.assert_allclose(ekf.y, ref.y, rtol=0, atol=1e-12)
+    assert rec.nis == pytest.approx(float(ref.y @ ref.SI @ ref.y), rel=1e-6)
+
+
+def test_gate_rejects_counts_and_leaves_the_state_untouched() -> None:
+    ekf, _ = _warm()
+    x, p = ekf.x.copy(), ekf.P.copy()
+    before = dict(ekf.counts["depth"])
+    rec = ekf.update_depth(1.0, float(ekf.x[0]) + 1.0)  # a 1 m outlier
+    assert not rec.accepted and rec.nis > chi2.ppf(ekf.config.gate_probability, 1)
+    np.testing.assert_array_equal(ekf.x, x)
+    np.testing.assert_array_equal(ekf.P, p)
+    assert ekf.counts["depth"]["rejected"] == before["rejected"] + 1
+    assert ekf.records[-1] == rec
+
+
+def test_advance_and_flat_equal_step_and_estimate() -> None:
+    """The loop's form (advance, flat) and the object API (step, Estimate) agree."""
+    sensors = SensorConfig()
+    series = measure(_motion(nominal_depth_yaw(), 6.0), sensors, seed=2)
+    a = NavigationEKF(EkfConfig.from_sensors(sensors))
+    b = NavigationEKF(EkfConfig.from_sensors(sensors))
+    for i in range(len(series)):
+        m = series.at(i)
+        imu = None if i == 300 else m.imu  # one missing IMU sample: held
+        est = a.step(m.t, imu=imu, depth=m.depth, mag=m.mag)
+        if imu is None:
+            b.advance(m.t, None, None, m.depth, m.mag)
+        else:
+            b.advance(m.t, imu.accel.tolist(), imu.gyro.tolist(), m.depth, m.mag)
+        np.testing.assert_array_equal(a.x, b.x)
+        np.testing.assert_array_equal(a.P, b.P)
+        flat = np.array(b.flat(0.0))
+        assert flat.tolist() == est.flat(0.0)
+        eta, eta_dot = est.filled()
+        np.testing.assert_allclose(flat[:6], eta, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(flat[6:12], eta_dot, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(flat[14:18], est.eta_std[2:], rtol=1e-12)
+        np.testing.assert_allclose(flat[20:24], est.eta_dot_std[2:], rtol=1e-12)
+    assert a.records == b.records and a.counts == b.counts

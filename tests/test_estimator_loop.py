@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from cosim.cli import main
-from cosim.navigation import check_navigation
+from cosim.navigation import NAV_OUT, SIGNALS_IN, check_navigation, navigation_block
 from cosim.report import (
     depth_yaw,
     estimate_figure,
@@ -27,8 +27,12 @@ from cosim.report import (
 )
 from cosim.runner import build_system, run_law
 from cosim.scenario import SCENARIO_DIR, ScenarioError, load_scenario, scenario_names
+from estimation.ekf import EkfConfig, NavigationEKF
+from estimation.openloop import prescribed_motion
+from estimation.sensors import IdealSignals, SensorConfig, SensorSuite
 from satsta.angles import wrap_angle
 from satsta.laws import LAW_NAMES
+from satsta.trajectory import nominal_depth_yaw
 
 #: Sat-STA's tracking RMSE with the controller fed the EKF's estimates, divided by
 #: its RMSE fed the plant's truth, nominal scenario, seeds 0..4, must stay below
@@ -304,3 +308,56 @@ def test_scenario_with_imu_period_off_the_communication_grid_is_rejected(tmp_pat
                                "[sensors.magnetometer]\nrate = 10.0")
     with pytest.raises(ScenarioError, match=r"sensors\.imu\.rate"):
         load_scenario(path)
+
+
+# ------------------------------------------ the block: deterministic, same as the API
+
+
+def _nav_inputs(seconds: float = 8.0) -> tuple[np.ndarray, np.ndarray]:
+    """Times and rows of the nav block's inputs (SIGNALS_IN) along a known motion."""
+    t = np.arange(round(seconds * 100) + 1) / 100.0
+    m = prescribed_motion(t, nominal_depth_yaw(), roll=(0.05, 0.2, 0.0))
+    rows = np.column_stack([m.eta[:, 2], m.specific_force, m.angular_rate, m.eta[:, 5]])
+    return t, rows
+
+
+def _run_block(fn, t, rows) -> np.ndarray:
+    signals = np.zeros(40)  # the block's outputs are a view of the master's signals
+    out = signals[3:35]
+    fn(0.0, np.zeros(8), out)  # the master's pre-initialisation call
+    assert not out.any()
+    got = []
+    for k, (tk, row) in enumerate(zip(t, rows, strict=True)):
+        fn(tk, row.copy(), out)
+        if k == 10:
+            held = out.copy()
+            fn(tk, row.copy(), out)  # a repeated call holds the outputs
+            np.testing.assert_array_equal(out, held)
+        got.append(out.copy())
+    return np.array(got)
+
+
+def test_navigation_block_is_bit_identical_for_a_seed_and_matches_the_step_api():
+    t, rows = _nav_inputs()
+    a = _run_block(navigation_block(None, None, 3, 9.81).fn, t, rows)
+    b = _run_block(navigation_block(None, None, 3, 9.81).fn, t, rows)
+    np.testing.assert_array_equal(a, b)
+    c = _run_block(navigation_block(None, None, 4, 9.81).fn, t, rows)
+    assert not np.array_equal(a[:, 24:], c[:, 24:])
+    assert len(NAV_OUT) == a.shape[1] and len(SIGNALS_IN) == rows.shape[1]
+    # The same samples and estimates through SensorSuite.sample, NavigationEKF.step
+    # and the Estimate's flat form.
+    sensors = SensorConfig()
+    suite = SensorSuite(sensors, 3)
+    ekf = NavigationEKF(EkfConfig.from_sensors(sensors, gravity=9.81))
+    held = [0.0] * 8
+    for k, (tk, r) in enumerate(zip(t, rows, strict=True)):
+        m = suite.sample(tk, IdealSignals(r[0], r[1:4], r[4:7], r[7]))
+        est = ekf.step(tk, m.imu, depth=m.depth, mag=m.mag)
+        if m.depth is not None:
+            held[0] = m.depth
+        if m.mag is not None:
+            held[1] = m.mag
+        held[2:] = m.imu.accel.tolist() + m.imu.gyro.tolist()
+        assert a[k].tolist() == est.flat(0.0) + held
+    assert ekf.counts["depth"]["accepted"] > 0 and ekf.counts["tilt"]["accepted"] > 0

@@ -23,6 +23,7 @@ from estimation.sensors import (
     channel_seed,
     ideal_signals,
 )
+from satsta.angles import wrap_angle
 
 G = 9.81
 LEVEL_AT_REST = np.array([0.0, 0.0, -G])
@@ -272,3 +273,69 @@ def test_specific_force_in_a_known_acceleration(leonard) -> None:
     s = ideal_signals(leonard, eta, nu, np.zeros(6))
     np.testing.assert_allclose(s.specific_force, [0, 0.5, -g])
     np.testing.assert_array_equal(s.angular_rate, nu[3:])
+
+
+# ------------------------------------------------------------- drawn in chunks
+
+
+def _stream(seed: int, name: str) -> np.random.Generator:
+    return np.random.Generator(np.random.PCG64(channel_seed(seed, name)))
+
+
+def test_noise_is_each_channels_own_stream_in_order_across_chunks() -> None:
+    """Samples taken one by one and in blocks, mixed, across many draw-ahead chunks,
+    carry exactly the channel's stream: the k-th sample's noise is its k-th draw."""
+    c = SensorConfig.from_mapping({
+        "imu": {"gyro_bias_random_walk": 0.0, "accel_bias_random_walk": 0.0},
+        "depth": {"rate": 100.0}, "magnetometer": {"rate": 100.0},
+    })
+    n, seed = 1500, 21
+    inputs = _series_inputs(n)
+    suite = SensorSuite(c, seed)
+    accel, gyro, depth, mag = [], [], [], []
+    i = 0
+    for block in (1, 7, 300, 1, 1, 450, 3, 737):  # sums to n
+        if block == 1:
+            t = inputs["t"][i]
+            m = suite.sample(t, IdealSignals(inputs["depth"][i], inputs["specific_force"][i],
+                                             inputs["angular_rate"][i], inputs["heading"][i]))
+            accel.append(m.imu.accel[None])
+            gyro.append(m.imu.gyro[None])
+            depth.append([m.depth])
+            mag.append([m.mag])
+        else:
+            s = suite.sample_series(**{k: v[i:i + block] for k, v in inputs.items()})
+            accel.append(s.imu.accel)
+            gyro.append(s.imu.gyro)
+            depth.append(s.depth)
+            mag.append(s.mag)
+        i += block
+    assert i == n
+    w_a = _stream(seed, "imu.accel").standard_normal((n, 6))
+    w_g = _stream(seed, "imu.gyro").standard_normal((n, 6))
+    np.testing.assert_array_equal(
+        np.concatenate(accel), inputs["specific_force"] + c.imu.accel_sigma * w_a[:, :3])
+    np.testing.assert_array_equal(
+        np.concatenate(gyro), inputs["angular_rate"] + c.imu.gyro_sigma * w_g[:, :3])
+    np.testing.assert_array_equal(
+        np.concatenate(depth),
+        inputs["depth"] + c.depth.noise * _stream(seed, "depth").standard_normal(n))
+    psi = inputs["heading"]
+    raw = (np.arctan2(np.sin(psi), np.cos(psi))
+           + c.magnetometer.heading_noise * _stream(seed, "magnetometer").standard_normal(n))
+    np.testing.assert_array_equal(np.concatenate(mag), wrap_angle(raw))
+
+
+def test_sample_values_is_sample_without_the_objects() -> None:
+    c = SensorConfig.from_mapping({"depth": {"rate": 8.0, "resolution": 2.4e-4},
+                                   "imu": {"gyro_resolution": 1.3323e-4}})
+    inputs = _series_inputs(700)
+    a, b = SensorSuite(c, 4), SensorSuite(c, 4)
+    for i, t in enumerate(inputs["t"]):
+        f, w = inputs["specific_force"][i], inputs["angular_rate"][i]
+        m = a.sample(t, IdealSignals(inputs["depth"][i], f, w, inputs["heading"][i]))
+        accel, gyro, depth, mag = b.sample_values(t, float(inputs["depth"][i]), f.tolist(),
+                                                  w.tolist(), float(inputs["heading"][i]))
+        assert type(accel) is list and type(gyro) is list
+        assert accel == m.imu.accel.tolist() and gyro == m.imu.gyro.tolist()
+        assert depth == m.depth and mag == m.mag
