@@ -83,18 +83,18 @@ double plant_payload_wet_weight(const PlantPayload *p)
     return (p->mass - p->water_density * p->volume) * p->gravity;
 }
 
-/* e_z^T R a: the depth below the body origin of body point a (R row 2 = R^T e_z). */
-static double down_component(const double r[3][3], const double a[3])
+/* e_z^T R a = k . a, with k = R^T e_z (R row 2): the depth below the body origin of
+ * body point a. */
+static double down_component(const double k[3], const double a[3])
 {
-    return r[2][0] * a[0] + r[2][1] * a[1] + r[2][2] * a[2];
+    return k[0] * a[0] + k[1] * a[1] + k[2] * a[2];
 }
 
-double plant_payload_load(const PlantPayload *p, const double eta[6])
+/* payload_load at depth z with the earth's down axis k = R^T e_z in body coordinates. */
+static double payload_load_k(const PlantPayload *p, double z, const double k[3])
 {
-    double r[3][3], attach_depth, s;
-    vehicle_rotation(eta[3], eta[4], eta[5], r);
-    attach_depth = eta[2] + down_component((const double(*)[3])r, p->attach);
-    s = (p->floor_depth - attach_depth - p->rope_length) / p->transition;
+    const double attach_depth = z + down_component(k, p->attach);
+    double s = (p->floor_depth - attach_depth - p->rope_length) / p->transition;
     /* min(max(s, 0), 1), then the smoothstep 3s^2 - 2s^3 */
     if (s < 0.0) {
         s = 0.0;
@@ -105,11 +105,11 @@ double plant_payload_load(const PlantPayload *p, const double eta[6])
     return s * s * (3.0 - 2.0 * s);
 }
 
-void plant_payload_wrench(const PlantPayload *p, const double eta[6], double out[6])
+/* payload_wrench at depth z with the down axis k, as payload_load_k. */
+static void payload_wrench_k(const PlantPayload *p, double z, const double k[3], double out[6])
 {
-    const double load = plant_payload_load(p, eta);
-    double r[3][3], lw;
-    const double *a = p->attach;
+    const double load = payload_load_k(p, z, k);
+    double lw;
     int i;
     for (i = 0; i < 6; ++i) {
         out[i] = 0.0;
@@ -117,20 +117,34 @@ void plant_payload_wrench(const PlantPayload *p, const double eta[6], double out
     if (load == 0.0) {
         return;
     }
-    vehicle_rotation(eta[3], eta[4], eta[5], r);
-    /* the carried wet weight along the earth's z axis in body coordinates (R row 2) */
+    /* the carried wet weight along the earth's z axis in body coordinates */
     lw = load * plant_payload_wet_weight(p);
     for (i = 0; i < 3; ++i) {
-        out[i] = lw * r[2][i];
+        out[i] = lw * k[i];
     }
-    /* moment attach x force */
-    out[3] = a[1] * out[2] - a[2] * out[1];
-    out[4] = a[2] * out[0] - a[0] * out[2];
-    out[5] = a[0] * out[1] - a[1] * out[0];
+    vehicle_cross(p->attach, out, out + 3); /* moment attach x force */
 }
 
-int plant_derivative(const VehicleModel *v, const double *x, const double *f_cmd,
-                     const double w[6], const PlantEnv *env, double *x_dot)
+double plant_payload_load(const PlantPayload *p, const double eta[6])
+{
+    double r[3][3];
+    vehicle_rotation(eta[3], eta[4], eta[5], r);
+    return payload_load_k(p, eta[2], r[2]);
+}
+
+void plant_payload_wrench(const PlantPayload *p, const double eta[6], double out[6])
+{
+    double r[3][3];
+    vehicle_rotation(eta[3], eta[4], eta[5], r);
+    payload_wrench_k(p, eta[2], r[2], out);
+}
+
+/* plant_derivative at the attitude att of x's angles (vehicle_attitude or
+ * vehicle_attitude_near): R is shared by the payload's rope force and the
+ * vehicle's rates. */
+static void derivative_at(const VehicleModel *v, const VehicleAttitude *att, const double *x,
+                          const double *f_cmd, const double w[6], const PlantEnv *env,
+                          double *x_dot)
 {
     double tau[6], w_total[6];
     const double *wp = w, *current = NULL;
@@ -140,7 +154,7 @@ int plant_derivative(const VehicleModel *v, const double *x, const double *f_cmd
     if (env != NULL) {
         current = env->current;
         if (env->has_payload) {
-            plant_payload_wrench(&env->payload, x, w_total);
+            payload_wrench_k(&env->payload, x[2], att->R[2], w_total);
             if (w != NULL) {
                 for (i = 0; i < 6; ++i) {
                     w_total[i] = w[i] + w_total[i];
@@ -149,10 +163,33 @@ int plant_derivative(const VehicleModel *v, const double *x, const double *f_cmd
             wp = w_total;
         }
     }
-    if (vehicle_rates(v, x, x + 6, tau, wp, current, x_dot, x_dot + 6) != VEH_OK) {
+    vehicle_rates_at(v, att, x + 6, tau, wp, current, x_dot, x_dot + 6);
+    vehicle_thruster_rate(v, x + 12, f_cmd, x_dot + 12);
+}
+
+int plant_derivative(const VehicleModel *v, const double *x, const double *f_cmd,
+                     const double w[6], const PlantEnv *env, double *x_dot)
+{
+    VehicleAttitude att;
+    if (vehicle_attitude(x, &att) != VEH_OK) {
         return PLANT_ERR_PITCH;
     }
-    vehicle_thruster_rate(v, x + 12, f_cmd, x_dot + 12);
+    derivative_at(v, &att, x, f_cmd, w, env, x_dot);
+    return PLANT_OK;
+}
+
+/* One RK4 stage: x_dot at xs, whose attitude is taken near base, the attitude at
+ * the start of the step: the stages lie within h |Theta_dot| of it, so their
+ * sines and cosines come from base's by angle addition (vehicle_attitude_near),
+ * where a sin/cos call per angle was the largest single cost of a stage. */
+static int stage(const VehicleModel *v, const VehicleAttitude *base, const double *xs,
+                 const double *f_cmd, const double w[6], const PlantEnv *env, double *x_dot)
+{
+    VehicleAttitude att;
+    if (vehicle_attitude_near(xs, base, &att) != VEH_OK) {
+        return PLANT_ERR_PITCH;
+    }
+    derivative_at(v, &att, xs, f_cmd, w, env, x_dot);
     return PLANT_OK;
 }
 
@@ -163,27 +200,30 @@ int plant_rk4_step(const VehicleModel *v, const double *x, const double *f_cmd,
     const double half = 0.5 * dt, sixth = dt / 6.0;
     double k1[VEH_MAX_STATE], k2[VEH_MAX_STATE], k3[VEH_MAX_STATE], k4[VEH_MAX_STATE];
     double xs[VEH_MAX_STATE];
+    VehicleAttitude start;
     int i;
 
-    if (plant_derivative(v, x, f_cmd, w, env, k1) != PLANT_OK) {
+    /* libm's sin and cos at the start, angle addition from them in stages 2-4 */
+    if (vehicle_attitude(x, &start) != VEH_OK) {
         return PLANT_ERR_PITCH;
     }
+    derivative_at(v, &start, x, f_cmd, w, env, k1);
     for (i = 0; i < ns; ++i) {
         xs[i] = x[i] + half * k1[i];
     }
-    if (plant_derivative(v, xs, f_cmd, w, env, k2) != PLANT_OK) {
+    if (stage(v, &start, xs, f_cmd, w, env, k2) != PLANT_OK) {
         return PLANT_ERR_PITCH;
     }
     for (i = 0; i < ns; ++i) {
         xs[i] = x[i] + half * k2[i];
     }
-    if (plant_derivative(v, xs, f_cmd, w, env, k3) != PLANT_OK) {
+    if (stage(v, &start, xs, f_cmd, w, env, k3) != PLANT_OK) {
         return PLANT_ERR_PITCH;
     }
     for (i = 0; i < ns; ++i) {
         xs[i] = x[i] + dt * k3[i];
     }
-    if (plant_derivative(v, xs, f_cmd, w, env, k4) != PLANT_OK) {
+    if (stage(v, &start, xs, f_cmd, w, env, k4) != PLANT_OK) {
         return PLANT_ERR_PITCH;
     }
     for (i = 0; i < ns; ++i) {
@@ -199,15 +239,13 @@ void plant_ideal_sensors(const VehicleModel *v, const double eta[6], const doubl
     /* R^T e_z is row 2 of R; the specific force is the acceleration of the body
      * origin relative to the earth, nu_dot_1 + omega x nu_1, less gravity. */
     const double *omega = nu + 3;
-    double r[3][3], accel[3];
+    double r[3][3], omega_x_v[3];
     int i;
     vehicle_rotation(eta[3], eta[4], eta[5], r);
-    accel[0] = nu_dot[0] + (omega[1] * nu[2] - omega[2] * nu[1]);
-    accel[1] = nu_dot[1] + (omega[2] * nu[0] - omega[0] * nu[2]);
-    accel[2] = nu_dot[2] + (omega[0] * nu[1] - omega[1] * nu[0]);
-    out->depth = eta[2] + down_component((const double(*)[3])r, sensor_position);
+    vehicle_cross(omega, nu, omega_x_v);
+    out->depth = eta[2] + down_component(r[2], sensor_position);
     for (i = 0; i < 3; ++i) {
-        out->specific_force[i] = accel[i] - v->p.gravity * r[2][i];
+        out->specific_force[i] = (nu_dot[i] + omega_x_v[i]) - v->p.gravity * r[2][i];
         out->angular_rate[i] = omega[i];
         out->magnetic_field[i] =
             r[0][i] * earth_field[0] + r[1][i] * earth_field[1] + r[2][i] * earth_field[2];

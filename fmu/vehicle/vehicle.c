@@ -209,6 +209,24 @@ static void mat6_tmul(const double a[6][6], const double b[6][6], double out[6][
     }
 }
 
+/* out = A x from A's transpose a_t (column k of A = row k of a_t), column by
+ * column: each out[i] adds its terms in index order k = 0..5 as vehicle_mat6_vec
+ * does, with contiguous, packed (SIMD) reads. */
+static inline void mat6_t_vec(const double a_t[6][6], const double x[6], double out[6])
+{
+    double s[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    int i, k;
+    for (k = 0; k < 6; ++k) {
+        const double xk = x[k];
+        for (i = 0; i < 6; ++i) {
+            s[i] += a_t[k][i] * xk;
+        }
+    }
+    for (i = 0; i < 6; ++i) {
+        out[i] = s[i];
+    }
+}
+
 void vehicle_mat6_vec(const double a[6][6], const double x[6], double out[6])
 {
     int i, k;
@@ -218,6 +236,17 @@ void vehicle_mat6_vec(const double a[6][6], const double x[6], double out[6])
             s += a[i][k] * x[k];
         }
         out[i] = s;
+    }
+}
+
+/* out = a^T */
+static void mat6_transpose(const double a[6][6], double out[6][6])
+{
+    int i, k;
+    for (i = 0; i < 6; ++i) {
+        for (k = 0; k < 6; ++k) {
+            out[k][i] = a[i][k];
+        }
     }
 }
 
@@ -524,9 +553,31 @@ void vehicle_skew(const double a[3], double s[3][3])
     s[2][2] = 0.0;
 }
 
+void vehicle_cross(const double a[3], const double b[3], double out[3])
+{
+    /* S(a) b with S's zero products left out: adding an exact 0 changes nothing.
+     * All reads come before the writes, so out may alias a or b. */
+    const double x = a[1] * b[2] - a[2] * b[1];
+    const double y = a[2] * b[0] - a[0] * b[2];
+    const double z = a[0] * b[1] - a[1] * b[0];
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
+
+/* out = a x for a 3x3 matrix, summed in index order; out may alias x. */
+static inline void mat3_vec(const double a[3][3], const double x[3], double out[3])
+{
+    const double x0 = x[0], x1 = x[1], x2 = x[2];
+    int i;
+    for (i = 0; i < 3; ++i) {
+        out[i] = a[i][0] * x0 + a[i][1] * x1 + a[i][2] * x2;
+    }
+}
+
 /* R(Theta) from precomputed sines and cosines (Fossen 2011, eq. 2.18). */
-static void rotation_sc(double cf, double sf, double ct, double st, double cp, double sp,
-                        double r[3][3])
+static inline void rotation_sc(double cf, double sf, double ct, double st, double cp,
+                               double sp, double r[3][3])
 {
     r[0][0] = cp * ct;
     r[0][1] = -sp * cf + cp * st * sf;
@@ -544,9 +595,13 @@ void vehicle_rotation(double phi, double theta, double psi, double r[3][3])
     rotation_sc(cos(phi), sin(phi), cos(theta), sin(theta), cos(psi), sin(psi), r);
 }
 
-/* T(Theta) from sines and cosines, tt = tan(theta) (Fossen 2011, eq. 2.41). */
-static void euler_rate_sc(double cf, double sf, double ct, double tt, double t[3][3])
+/* T(Theta) from sines and cosines (Fossen 2011, eq. 2.41). tan(theta) = st sec and
+ * 1/cos(theta) = sec from one division: the sine and cosine are at hand, so a call
+ * of tan() and two more divisions would only cost time (the results agree with
+ * satsta.kinematics' math.tan to an ulp or two). */
+static inline void euler_rate_sc(double cf, double sf, double ct, double st, double t[3][3])
 {
+    const double sec = 1.0 / ct, tt = st * sec;
     t[0][0] = 1.0;
     t[0][1] = sf * tt;
     t[0][2] = cf * tt;
@@ -554,8 +609,8 @@ static void euler_rate_sc(double cf, double sf, double ct, double tt, double t[3
     t[1][1] = cf;
     t[1][2] = -sf;
     t[2][0] = 0.0;
-    t[2][1] = sf / ct;
-    t[2][2] = cf / ct;
+    t[2][1] = sf * sec;
+    t[2][2] = cf * sec;
 }
 
 int vehicle_euler_rate(double phi, double theta, double t[3][3])
@@ -563,7 +618,77 @@ int vehicle_euler_rate(double phi, double theta, double t[3][3])
     if (vehicle_check_pitch(theta, NULL, 0) != VEH_OK) {
         return VEH_ERR_PITCH;
     }
-    euler_rate_sc(cos(phi), sin(phi), cos(theta), tan(theta), t);
+    euler_rate_sc(cos(phi), sin(phi), cos(theta), sin(theta), t);
+    return VEH_OK;
+}
+
+/* R and T from the sines and cosines in att. */
+static inline void attitude_matrices(VehicleAttitude *att)
+{
+    const double *c = att->cos, *s = att->sin;
+    rotation_sc(c[0], s[0], c[1], s[1], c[2], s[2], att->R);
+    euler_rate_sc(c[0], s[0], c[1], s[1], att->T);
+}
+
+int vehicle_attitude(const double eta[6], VehicleAttitude *att)
+{
+    int j;
+    if (vehicle_check_pitch(eta[4], NULL, 0) != VEH_OK) {
+        return VEH_ERR_PITCH;
+    }
+    for (j = 0; j < 3; ++j) {
+        /* sin and cos of one local argument: the compiler makes them one sincos call. */
+        const double a = eta[3 + j];
+        att->angle[j] = a;
+        att->sin[j] = sin(a);
+        att->cos[j] = cos(a);
+    }
+    attitude_matrices(att);
+    return VEH_OK;
+}
+
+/*
+ * sin(a0 + d) and cos(a0 + d) from s0 = sin a0 and c0 = cos a0, |d| <= VEH_NEAR_ANGLE:
+ *   sin(a0 + d) = s0 + (c0 sin d - s0 (1 - cos d)),
+ *   cos(a0 + d) = c0 - (s0 sin d + c0 (1 - cos d)),
+ * with sin d and 1 - cos d from their Taylor series to d^7 and d^8 (the first
+ * terms left out are below 1e-19 at |d| = 1/32). Written as a small correction
+ * to s0 and c0, the result has their accuracy (libm's) plus the rounding of the
+ * correction: within about 1.2e-16 (an ulp of 1) of sin(a0 + d) and cos(a0 + d),
+ * absolute, which is what R and T, sums of their products, need. (Relative to a
+ * value near 0 it is less: 1/cos(theta) at the pitch limit, cos ~ 1e-3, is good
+ * to about 1e-13.)
+ */
+static inline void sincos_near(double s0, double c0, double d, double *s, double *c)
+{
+    const double d2 = d * d;
+    const double sin_d = d + d * d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0)));
+    const double vers_d =
+        d2 * (0.5 + d2 * (-1.0 / 24.0 + d2 * (1.0 / 720.0 - d2 * (1.0 / 40320.0))));
+    *s = s0 + (c0 * sin_d - s0 * vers_d);
+    *c = c0 - (s0 * sin_d + c0 * vers_d);
+}
+
+int vehicle_attitude_near(const double eta[6], const VehicleAttitude *base, VehicleAttitude *att)
+{
+    int j;
+    if (vehicle_check_pitch(eta[4], NULL, 0) != VEH_OK) {
+        return VEH_ERR_PITCH;
+    }
+    for (j = 0; j < 3; ++j) {
+        const double a = eta[3 + j], d = a - base->angle[j];
+        double s, c;
+        if (fabs(d) <= VEH_NEAR_ANGLE) {
+            sincos_near(base->sin[j], base->cos[j], d, &s, &c);
+        } else {
+            s = sin(a);
+            c = cos(a);
+        }
+        att->angle[j] = a;
+        att->sin[j] = s;
+        att->cos[j] = c;
+    }
+    attitude_matrices(att);
     return VEH_OK;
 }
 
@@ -604,12 +729,11 @@ static void block_diag(const double a[3][3], const double b[3][3], double out[6]
 
 int vehicle_jacobian(const double eta[6], double j[6][6])
 {
-    double r[3][3], t[3][3];
-    vehicle_rotation(eta[3], eta[4], eta[5], r);
-    if (vehicle_euler_rate(eta[3], eta[4], t) != VEH_OK) {
+    VehicleAttitude att;
+    if (vehicle_attitude(eta, &att) != VEH_OK) {
         return VEH_ERR_PITCH;
     }
-    block_diag(CM3(r), CM3(t), j);
+    block_diag(CM3(att.R), CM3(att.T), j);
     return VEH_OK;
 }
 
@@ -630,13 +754,27 @@ int vehicle_jacobian_inv(const double eta[6], double j_inv[6][6])
     return VEH_OK;
 }
 
+/* eta_dot = J(eta) nu of eq. (2) as its two 3x3 blocks, [R nu_1; T omega], and T
+ * omega without the products with T's constant first column [1, 0, 0] (Fossen
+ * 2011, eq. 2.41). J's zeros only add exact zeros to J nu, so the values are
+ * those of the 6x6 product. */
+static inline void eta_dot_at(const VehicleAttitude *att, const double nu[6], double eta_dot[6])
+{
+    const double(*t)[3] = att->T;
+    const double p = nu[3], q = nu[4], r = nu[5];
+    mat3_vec(CM3(att->R), nu, eta_dot);
+    eta_dot[3] = p + t[0][1] * q + t[0][2] * r;
+    eta_dot[4] = t[1][1] * q + t[1][2] * r;
+    eta_dot[5] = t[2][1] * q + t[2][2] * r;
+}
+
 int vehicle_eta_dot(const double eta[6], const double nu[6], double eta_dot[6])
 {
-    double j[6][6];
-    if (vehicle_jacobian(eta, j) != VEH_OK) {
+    VehicleAttitude att;
+    if (vehicle_attitude(eta, &att) != VEH_OK) {
         return VEH_ERR_PITCH;
     }
-    vehicle_mat6_vec(CM6(j), nu, eta_dot);
+    eta_dot_at(&att, nu, eta_dot);
     return VEH_OK;
 }
 
@@ -737,24 +875,36 @@ void vehicle_mass_matrix(const VehicleParams *p, double m[6][6])
     }
 }
 
+/* The momentum [a; b] = m nu of an inertia m, from its transpose m_t (column k of
+ * m is row k of m_t; VehicleModel.M_T), for C(nu) of Thm 3.2. Each half is
+ * grouped as satsta.dynamics.coriolis_of does, a = m11 nu_1 + m12 nu_2 and
+ * b = m21 nu_1 + m22 nu_2: the sum over nu_1's columns plus that over nu_2's. */
+static inline void momentum_t(const double m_t[6][6], const double nu[6], double p[6])
+{
+    double s1[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, s2[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    int a, k;
+    for (k = 0; k < 3; ++k) {
+        const double n1 = nu[k], n2 = nu[3 + k];
+        for (a = 0; a < 6; ++a) {
+            s1[a] += m_t[k][a] * n1;
+            s2[a] += m_t[3 + k][a] * n2;
+        }
+    }
+    for (a = 0; a < 3; ++a) { /* by halves, as the body acceleration reads p */
+        p[a] = s1[a] + s2[a];
+        p[3 + a] = s1[3 + a] + s2[3 + a];
+    }
+}
+
 void vehicle_coriolis_of(const double m[6][6], const double nu[6], double c[6][6])
 {
     /* Fossen 2011, Thm 3.2: skew-symmetric for every nu. */
-    double av[3], bv[3], sa[3][3], sb[3][3];
-    int a, b, k;
-    for (a = 0; a < 3; ++a) {
-        double s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0;
-        for (k = 0; k < 3; ++k) {
-            s1 += m[a][k] * nu[k];
-            s2 += m[a][3 + k] * nu[3 + k];
-            s3 += m[3 + a][k] * nu[k];
-            s4 += m[3 + a][3 + k] * nu[3 + k];
-        }
-        av[a] = s1 + s2;
-        bv[a] = s3 + s4;
-    }
-    vehicle_skew(av, sa);
-    vehicle_skew(bv, sb);
+    double m_t[6][6], p[6], sa[3][3], sb[3][3];
+    int a, b;
+    mat6_transpose(m, m_t);
+    momentum_t(CM6(m_t), nu, p);
+    vehicle_skew(p, sa);
+    vehicle_skew(p + 3, sb);
     for (a = 0; a < 3; ++a) {
         for (b = 0; b < 3; ++b) {
             c[a][b] = 0.0;
@@ -782,26 +932,38 @@ void vehicle_damping(const VehicleModel *v, const double nu[6], double d[6][6])
     }
 }
 
-/* g(eta) from the third row k of R (the earth's down axis in body coordinates). */
-static void restoring_k(const VehicleModel *v, const double k[3], double out[6])
+/* C(nu) nu for an inertia with momentum p = m nu (momentum_t), as its force half
+ * lin and moment half ang, without forming the 6x6 C(nu) of Thm 3.2 (Fossen 2011):
+ * C(nu) = [0, -S(a); -S(a), -S(b)] with [a; b] = p, and -S(a) x = x x a, so
+ * C(nu) nu = [nu_2 x a; nu_1 x a + nu_2 x b], three cross products instead of a
+ * 6x6 matrix and its product with nu. */
+static inline void coriolis_force(const double p[6], const double nu[6], double lin[3],
+                                  double ang[3])
 {
-    double lever[3], s[3][3];
-    int a, b;
+    double t1[3], t2[3];
+    int a;
+    vehicle_cross(nu + 3, p, lin);
+    vehicle_cross(nu, p, t1);
+    vehicle_cross(nu + 3, p + 3, t2);
     for (a = 0; a < 3; ++a) {
-        lever[a] = v->weight * v->p.r_g[a] - v->p.buoyancy * v->p.r_b[a];
+        ang[a] = t1[a] + t2[a];
     }
+}
+
+/* The damping force (D_l + D_q |nu_i|) nu_i of DOF i, the diagonal D(nu) of eq. (1). */
+static inline double damping_force(const VehicleModel *v, const double nu[6], int i)
+{
+    return (v->p.linear_damping[i] + v->p.quadratic_damping[i] * fabs(nu[i])) * nu[i];
+}
+
+/* g(eta) from the third row k of R (the earth's down axis in body coordinates). */
+static inline void restoring_k(const VehicleModel *v, const double k[3], double out[6])
+{
+    int a;
     for (a = 0; a < 3; ++a) {
         out[a] = (v->p.buoyancy - v->weight) * k[a];
     }
-    /* -(lever x k) = k x lever */
-    vehicle_skew(k, s);
-    for (a = 0; a < 3; ++a) {
-        double sum = 0.0;
-        for (b = 0; b < 3; ++b) {
-            sum += s[a][b] * lever[b];
-        }
-        out[3 + a] = sum;
-    }
+    vehicle_cross(k, v->lever, out + 3); /* -(lever x k) = k x lever */
 }
 
 void vehicle_restoring(const VehicleModel *v, const double eta[6], double g[6])
@@ -817,68 +979,86 @@ static int has_current(const double current[3])
     return current != NULL && (current[0] != 0.0 || current[1] != 0.0 || current[2] != 0.0);
 }
 
-/* eq. (1) with R(Theta) and g(eta) given; with a current, the relative-velocity
- * form of satsta.dynamics.body_acceleration (Fossen 2011, 10.3). */
-static void body_acceleration_g(const VehicleModel *v, const double r[3][3], const double nu[6],
-                                const double tau[6], const double w[6], const double current[3],
-                                const double g[6], double nu_dot[6])
+/*
+ * nu_dot of eq. (1) in calm water, M^-1 [tau + w - C(nu) nu - D(nu) nu - g(eta)],
+ * with g given (we: w, or zeros for none; adding 0.0 changes no value). M^-1 is
+ * the constant cached by vehicle_init: solving eq. (1) is one 6x6 product.
+ *
+ * The 6-vectors are handled as their force and moment halves, rhs is written
+ * once per element and the solve follows in the same function: the compiler
+ * keeps rhs in registers. (Split across a branch, rhs went through memory in
+ * pieces that the solve read back in pairs straddling them; the CPU cannot
+ * forward such a read from its store buffer and stalls for ~15 cycles.)
+ */
+static inline void body_acceleration_calm(const VehicleModel *v, const double nu[6],
+                                          const double tau[6], const double we[6],
+                                          const double g[6], double nu_dot[6])
 {
-    double c[6][6], cn[6], rhs[6];
-    int i;
-    if (!has_current(current)) {
-        vehicle_coriolis(v, nu, c);
-        vehicle_mat6_vec(CM6(c), nu, cn);
-        for (i = 0; i < 6; ++i) {
-            rhs[i] = tau[i] - cn[i] -
-                     (v->p.linear_damping[i] + v->p.quadratic_damping[i] * fabs(nu[i])) * nu[i];
-        }
+    double p[6], c_lin[3], c_ang[3], rhs[6];
+    int a;
+    /* C = C_RB + C_A is linear in the inertia: one C(nu) nu on M. */
+    momentum_t(v->M_T, nu, p);
+    coriolis_force(p, nu, c_lin, c_ang);
+    for (a = 0; a < 3; ++a) {
+        rhs[a] = tau[a] - c_lin[a] - damping_force(v, nu, a) - g[a] + we[a];
+        rhs[3 + a] =
+            tau[3 + a] - c_ang[a] - damping_force(v, nu, 3 + a) - g[3 + a] + we[3 + a];
+    }
+    mat6_t_vec(v->M_inv_T, rhs, nu_dot);
+}
+
+/*
+ * The same in a water current (earth frame, R = R(Theta)): the relative-velocity
+ * form of satsta.dynamics.body_acceleration (Fossen 2011, 10.3),
+ * M^-1 [tau + w - C_RB(nu) nu - C_A(nu_r) nu_r - D(nu_r) nu_r + M_A nu_c_dot - g].
+ */
+static inline void body_acceleration_current(const VehicleModel *v, const double r[3][3],
+                                             const double nu[6], const double tau[6],
+                                             const double we[6], const double current[3],
+                                             const double g[6], double nu_dot[6])
+{
+    /* v_c = R^T current (body frame); nu_r = nu - [v_c; 0]; nu_c_dot = [v_c x omega; 0]
+     * because the current is fixed in the earth frame. M_A = diag(added_mass), so
+     * its momentum and M_A nu_c_dot are elementwise products. */
+    const double *m_a = v->p.added_mass;
+    double v_c[3], v_c_x_omega[3], nu_r[6], p[6], p_a[6];
+    double c_lin[3], c_ang[3], a_lin[3], a_ang[3], rhs[6];
+    int a;
+    for (a = 0; a < 3; ++a) {
+        v_c[a] = r[0][a] * current[0] + r[1][a] * current[1] + r[2][a] * current[2];
+        nu_r[a] = nu[a] - v_c[a];
+        nu_r[3 + a] = nu[3 + a];
+    }
+    vehicle_cross(v_c, nu + 3, v_c_x_omega);
+    momentum_t(v->M_RB_T, nu, p);
+    coriolis_force(p, nu, c_lin, c_ang); /* C_RB(nu) nu */
+    for (a = 0; a < 3; ++a) {
+        p_a[a] = m_a[a] * nu_r[a];
+        p_a[3 + a] = m_a[3 + a] * nu_r[3 + a];
+    }
+    coriolis_force(p_a, nu_r, a_lin, a_ang); /* C_A(nu_r) nu_r */
+    for (a = 0; a < 3; ++a) {
+        rhs[a] = tau[a] - c_lin[a] - a_lin[a] - damping_force(v, nu_r, a) +
+                 m_a[a] * v_c_x_omega[a] - g[a] + we[a];
+        rhs[3 + a] = tau[3 + a] - c_ang[a] - a_ang[a] - damping_force(v, nu_r, 3 + a) -
+                     g[3 + a] + we[3 + a];
+    }
+    mat6_t_vec(v->M_inv_T, rhs, nu_dot);
+}
+
+/* eq. (1) with R(Theta) and g(eta) given, calm or in a current; w may be NULL. */
+static inline void body_acceleration_g(const VehicleModel *v, const double r[3][3],
+                                       const double nu[6], const double tau[6], const double w[6],
+                                       const double current[3], const double g[6],
+                                       double nu_dot[6])
+{
+    static const double no_wrench[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    const double *we = (w != NULL) ? w : no_wrench;
+    if (has_current(current)) {
+        body_acceleration_current(v, r, nu, tau, we, current, g, nu_dot);
     } else {
-        /* v_c = R^T current (body frame); nu_r = nu - [v_c; 0]; nu_c_dot = [S(v_c) omega; 0]
-         * because the current is fixed in the earth frame. */
-        double v_c[3], s[3][3], nu_r[6], nu_c_dot[6], m_a[6][6], c_a[6][6], ca_n[6], ma_c[6];
-        int a, b;
-        for (a = 0; a < 3; ++a) {
-            v_c[a] = r[0][a] * current[0] + r[1][a] * current[1] + r[2][a] * current[2];
-        }
-        for (i = 0; i < 6; ++i) {
-            nu_r[i] = nu[i];
-        }
-        for (a = 0; a < 3; ++a) {
-            nu_r[a] -= v_c[a];
-        }
-        vehicle_skew(v_c, s);
-        for (a = 0; a < 3; ++a) {
-            double sum = 0.0;
-            for (b = 0; b < 3; ++b) {
-                sum += s[a][b] * nu[3 + b];
-            }
-            nu_c_dot[a] = sum;
-            nu_c_dot[3 + a] = 0.0;
-        }
-        for (a = 0; a < 6; ++a) {
-            for (b = 0; b < 6; ++b) {
-                m_a[a][b] = (a == b) ? v->p.added_mass[a] : 0.0;
-            }
-        }
-        vehicle_coriolis_of(v->M_RB, nu, c); /* C_RB(nu) */
-        vehicle_mat6_vec(CM6(c), nu, cn);
-        vehicle_coriolis_of(CM6(m_a), nu_r, c_a); /* C_A(nu_r) */
-        vehicle_mat6_vec(CM6(c_a), nu_r, ca_n);
-        vehicle_mat6_vec(CM6(m_a), nu_c_dot, ma_c);
-        for (i = 0; i < 6; ++i) {
-            rhs[i] = tau[i] - cn[i] - ca_n[i] -
-                     (v->p.linear_damping[i] + v->p.quadratic_damping[i] * fabs(nu_r[i])) *
-                         nu_r[i] +
-                     ma_c[i];
-        }
+        body_acceleration_calm(v, nu, tau, we, g, nu_dot);
     }
-    for (i = 0; i < 6; ++i) {
-        rhs[i] -= g[i];
-        if (w != NULL) {
-            rhs[i] += w[i];
-        }
-    }
-    vehicle_mat6_vec(v->M_inv, rhs, nu_dot);
 }
 
 void vehicle_body_acceleration(const VehicleModel *v, const double eta[6], const double nu[6],
@@ -1015,13 +1195,19 @@ void vehicle_thruster_rate(const VehicleModel *v, const double *f, const double 
 
 void vehicle_applied_wrench(const VehicleModel *v, const double *f, double tau[6])
 {
+    /* Thruster by thruster (column by column of B, rows of B_T) into six sums:
+     * each tau[r] adds B[r][i] f[i] in the order i = 0..n-1. */
+    const int n = v->p.n_thrusters;
+    double s[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     int i, r;
-    for (r = 0; r < 6; ++r) {
-        double s = 0.0;
-        for (i = 0; i < v->p.n_thrusters; ++i) {
-            s += v->B[r][i] * f[i];
+    for (i = 0; i < n; ++i) {
+        const double fi = f[i];
+        for (r = 0; r < 6; ++r) {
+            s[r] += v->B_T[i][r] * fi;
         }
-        tau[r] = s;
+    }
+    for (r = 0; r < 6; ++r) {
+        tau[r] = s[r];
     }
 }
 
@@ -1266,13 +1452,16 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
 
 int vehicle_init(VehicleModel *v, const VehicleParams *p, char *msg, size_t n)
 {
-    int rc = vehicle_validate(p, msg, n);
+    int i, k, rc = vehicle_validate(p, msg, n);
     if (rc != VEH_OK) {
         return rc;
     }
     memset(v, 0, sizeof *v);
     v->p = *p;
     v->weight = p->mass * p->gravity;
+    for (i = 0; i < 3; ++i) {
+        v->lever[i] = v->weight * p->r_g[i] - p->buoyancy * p->r_b[i];
+    }
     /* M_RB, M and M^-1 are constant; cached because every model evaluation needs
      * them (M_RB for the relative-velocity form with a water current). */
     vehicle_rigid_body_mass(p, v->M_RB);
@@ -1282,6 +1471,14 @@ int vehicle_init(VehicleModel *v, const VehicleParams *p, char *msg, size_t n)
         return VEH_ERR_NUMERIC;
     }
     vehicle_configuration_matrix(p, v->B);
+    mat6_transpose(CM6(v->M), v->M_T);
+    mat6_transpose(CM6(v->M_RB), v->M_RB_T);
+    mat6_transpose(CM6(v->M_inv), v->M_inv_T);
+    for (i = 0; i < VEH_MAX_THRUSTERS; ++i) {
+        for (k = 0; k < 6; ++k) {
+            v->B_T[i][k] = v->B[k][i];
+        }
+    }
     if (configuration_pinv(CMT(v->B), p->n_thrusters, v->B_pinv) != VEH_OK) {
         vehicle_message(msg, n, "thruster: the SVD of the configuration matrix did not converge");
         return VEH_ERR_NUMERIC;
@@ -1292,27 +1489,26 @@ int vehicle_init(VehicleModel *v, const VehicleParams *p, char *msg, size_t n)
     return VEH_OK;
 }
 
+void vehicle_rates_at(const VehicleModel *v, const VehicleAttitude *att, const double nu[6],
+                      const double tau[6], const double w[6], const double current[3],
+                      double eta_dot[6], double nu_dot[6])
+{
+    double g[6];
+    eta_dot_at(att, nu, eta_dot);
+    restoring_k(v, att->R[2], g);
+    body_acceleration_g(v, CM3(att->R), nu, tau, w, current, g, nu_dot);
+}
+
 int vehicle_rates(const VehicleModel *v, const double eta[6], const double nu[6],
                   const double tau[6], const double w[6], const double current[3],
                   double eta_dot[6], double nu_dot[6])
 {
-    /* Same values as vehicle_eta_dot and vehicle_body_acceleration (the trig of
-     * R and T is computed once and shared; each is deterministic). */
-    double cf, sf, ct, st, cp, sp, r[3][3], t[3][3], j[6][6], g[6];
-    if (vehicle_check_pitch(eta[4], NULL, 0) != VEH_OK) {
+    /* Same values as vehicle_eta_dot and vehicle_body_acceleration, with the
+     * trigonometry of R and T computed once and shared. */
+    VehicleAttitude att;
+    if (vehicle_attitude(eta, &att) != VEH_OK) {
         return VEH_ERR_PITCH;
     }
-    cf = cos(eta[3]);
-    sf = sin(eta[3]);
-    ct = cos(eta[4]);
-    st = sin(eta[4]);
-    cp = cos(eta[5]);
-    sp = sin(eta[5]);
-    rotation_sc(cf, sf, ct, st, cp, sp, r);
-    euler_rate_sc(cf, sf, ct, tan(eta[4]), t);
-    block_diag(CM3(r), CM3(t), j);
-    vehicle_mat6_vec(CM6(j), nu, eta_dot);
-    restoring_k(v, r[2], g);
-    body_acceleration_g(v, CM3(r), nu, tau, w, current, g, nu_dot);
+    vehicle_rates_at(v, &att, nu, tau, w, current, eta_dot, nu_dot);
     return VEH_OK;
 }

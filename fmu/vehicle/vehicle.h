@@ -37,6 +37,8 @@
 #define VEH_PINV_RCOND 1e-15
 
 #define VEH_PI 3.14159265358979323846
+/* vehicle_attitude_near: the largest angle step, rad, taken by angle addition. */
+#define VEH_NEAR_ANGLE 0.03125
 
 enum {
     VEH_OK = 0,
@@ -76,11 +78,18 @@ typedef struct {
 typedef struct {
     VehicleParams p;
     double weight;                        /* W = mass * gravity, N */
+    double lever[3];                      /* W r_g - B r_b, N m: the lever of g(eta)'s moment */
     double M_RB[6][6];                    /* rigid-body part of M (Fossen 2011, eq. 3.44) */
     double M[6][6];                       /* M = M_RB + M_A, eq. (1) */
     double M_inv[6][6];
     double B[6][VEH_MAX_THRUSTERS];       /* configuration matrix, tau = B f */
     double B_pinv[VEH_MAX_THRUSTERS][6];  /* Moore-Penrose pseudo-inverse of B */
+    /* The matrices of every model evaluation once more, transposed: row k here is
+     * column k there, so A x summed column by column (x_k times column k) reads
+     * contiguous memory and compiles to packed SIMD arithmetic. Each element of
+     * A x still adds its terms in index order: the values are those of A x. */
+    double M_T[6][6], M_RB_T[6][6], M_inv_T[6][6];
+    double B_T[VEH_MAX_THRUSTERS][6];
 } VehicleModel;
 
 /* The matrices of eq. (3) at one (eta, nu) (satsta.dynamics.EarthFrameTerms). */
@@ -92,6 +101,18 @@ typedef struct {
     double J[6][6];
     double J_inv[6][6];
 } VehicleEarthTerms;
+
+/* R(Theta) and T(Theta) of eq. (2) at one attitude Theta = eta[3:6]: all that a
+ * model evaluation needs of the Euler angles, from one sine and one cosine per
+ * angle, so the right-hand side computes them once and shares them. The angles
+ * with their sines and cosines are kept as a base for vehicle_attitude_near. */
+typedef struct {
+    double angle[3]; /* phi, theta, psi, rad */
+    double sin[3], cos[3];
+    double R[3][3]; /* body to earth (Fossen 2011, eq. 2.18); row 2 = R^T e_z, the
+                     * earth's down axis in body coordinates */
+    double T[3][3]; /* Theta_dot = T omega (Fossen 2011, eq. 2.41) */
+} VehicleAttitude;
 
 /* ---- parameters ---------------------------------------------------------- */
 
@@ -113,6 +134,13 @@ void vehicle_rotation(double phi, double theta, double psi, double R[3][3]);
 int vehicle_euler_rate(double phi, double theta, double T[3][3]);
 /* T(Theta)^-1 in closed form. */
 int vehicle_euler_rate_inv(double phi, double theta, double T_inv[3][3]);
+/* R and T at eta's angles into *att; VEH_ERR_PITCH as vehicle_check_pitch. */
+int vehicle_attitude(const double eta[6], VehicleAttitude *att);
+/* The same, the sines and cosines taken from those of base by angle addition for
+ * every angle within VEH_NEAR_ANGLE of base's (libm's sin and cos for the
+ * others): libm's to about 1e-16, for a fraction of the cost. For the RK4
+ * stages of the plant, all within h |Theta_dot| of the step's start. */
+int vehicle_attitude_near(const double eta[6], const VehicleAttitude *base, VehicleAttitude *att);
 /* J(eta) = diag(R, T) of eq. (2). */
 int vehicle_jacobian(const double eta[6], double J[6][6]);
 /* J(eta)^-1 = diag(R^T, T^-1). */
@@ -123,6 +151,8 @@ int vehicle_jacobian_dot(const double eta[6], const double nu[6], double J_dot[6
 int vehicle_eta_dot(const double eta[6], const double nu[6], double eta_dot[6]);
 /* S(a), with S(a) b = a x b. */
 void vehicle_skew(const double a[3], double S[3][3]);
+/* out = a x b (= S(a) b, with the same rounding); out may alias a or b. */
+void vehicle_cross(const double a[3], const double b[3], double out[3]);
 
 /* ---- dynamics, eqs. (1) and (3) ------------------------------------------- */
 
@@ -155,6 +185,12 @@ void vehicle_body_acceleration(const VehicleModel *v, const double eta[6], const
 int vehicle_rates(const VehicleModel *v, const double eta[6], const double nu[6],
                   const double tau[6], const double w[6], const double current[3],
                   double eta_dot[6], double nu_dot[6]);
+/* vehicle_rates at an attitude att of eta's angles already computed (by
+ * vehicle_attitude or vehicle_attitude_near), for a caller that needs R itself
+ * too (the plant's payload) or takes the attitude near another (RK4 stages). */
+void vehicle_rates_at(const VehicleModel *v, const VehicleAttitude *att, const double nu[6],
+                      const double tau[6], const double w[6], const double current[3],
+                      double eta_dot[6], double nu_dot[6]);
 /* M_eta, C_eta (with the J_dot term), D_eta, g_eta of eq. (3), plus J and J^-1. */
 int vehicle_earth_terms(const VehicleModel *v, const double eta[6], const double nu[6],
                         VehicleEarthTerms *out);
