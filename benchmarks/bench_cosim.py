@@ -165,7 +165,7 @@ def bench_paper(repeat: int) -> dict[str, float]:
     """``satsta paper`` in-process with its parts timed, best of ``repeat``; then fresh."""
     # (module, attribute, part): functions _cmd_paper and write_report look up at call time
     parts = [(cli, "_run_many", "sim"), (cosim_report, "write_report", "report"),
-             (cosim_report, "scenario_figure", "figures"), (cosim_report, "_png", "figures"),
+             (cosim_report, "scenario_figure", "figures"), (cosim_report, "png_bytes", "figures"),
              (cosim_report, "write_run_csv", "csv")]
     try:
         from cosim import linear_compare  # satsta paper's linear-design comparison, if any
