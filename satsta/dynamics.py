@@ -53,6 +53,20 @@ def coriolis_of(m: np.ndarray, nu: np.ndarray) -> np.ndarray:
     return out
 
 
+def coriolis_force_of(m: np.ndarray, nu: np.ndarray) -> np.ndarray:
+    """C(ν)ν for a symmetric inertia ``m``, without forming C(ν) (Fossen 2011, Thm 3.2).
+
+    With the momentum [a; b] = m ν, C(ν)ν = [ν₂ × a; ν₁ × a + ν₂ × b]; equal to
+    ``coriolis_of(m, nu) @ nu`` and computed the way the C model computes it.
+    """
+    ab = m @ nu
+    s2 = skew(nu[3:])
+    out = np.empty(6)
+    out[:3] = s2 @ ab[:3]
+    out[3:] = skew(nu[:3]) @ ab[:3] + s2 @ ab[3:]
+    return out
+
+
 def coriolis(v: Vehicle, nu: np.ndarray) -> np.ndarray:
     """C(ν) = C_RB(ν) + C_A(ν) of eq. (1); linear in the inertia, so one call on M."""
     return coriolis_of(v.M, nu)
@@ -94,9 +108,8 @@ def body_acceleration(
     ν̇_c = [(Rᵀ v_c) × ω; 0] because v_c is fixed in the earth frame.
     """
     if current is None or not np.any(current):
-        rhs = (
-            tau - coriolis(v, nu) @ nu - (v.linear_damping + v.quadratic_damping * np.abs(nu)) * nu
-        )
+        rhs = (tau - coriolis_force_of(v.M, nu)
+               - (v.linear_damping + v.quadratic_damping * np.abs(nu)) * nu)
     else:
         v_c = rotation(eta[3], eta[4], eta[5]).T @ current
         nu_r = nu.copy()
@@ -106,8 +119,8 @@ def body_acceleration(
         m_a = np.diag(v.added_mass)
         rhs = (
             tau
-            - coriolis_of(v.M_RB, nu) @ nu
-            - coriolis_of(m_a, nu_r) @ nu_r
+            - coriolis_force_of(v.M_RB, nu)
+            - coriolis_force_of(m_a, nu_r)
             - (v.linear_damping + v.quadratic_damping * np.abs(nu_r)) * nu_r
             + m_a @ nu_c_dot
         )

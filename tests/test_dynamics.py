@@ -14,6 +14,8 @@ from satsta.dynamics import (
     body_acceleration,
     control_affine,
     coriolis,
+    coriolis_force_of,
+    coriolis_of,
     damping,
     earth_frame_terms,
     eta_dot,
@@ -130,6 +132,18 @@ def test_coriolis_skew_symmetric(name: str, nu: np.ndarray) -> None:
     c = coriolis(VEHICLES[name], nu)
     np.testing.assert_allclose(c, -c.T, rtol=0.0, atol=1e-12)
     assert abs(nu @ c @ nu) <= 1e-10 * max(1.0, float(nu @ nu))
+
+
+@SETTINGS
+@given(nu=vec6(st.floats(min_value=-5.0, max_value=5.0)))
+@pytest.mark.parametrize("name", list(VEHICLES))
+def test_coriolis_force_is_the_matrix_times_nu(name: str, nu: np.ndarray) -> None:
+    v = VEHICLES[name]
+    for m in (v.M, v.M_RB, np.diag(v.added_mass)):
+        expected = coriolis_of(m, nu) @ nu
+        scale = max(1.0, float(np.abs(m).max() * nu @ nu))
+        np.testing.assert_allclose(coriolis_force_of(m, nu), expected, rtol=0.0,
+                                   atol=1e-14 * scale)
 
 
 def test_coriolis_is_not_trivially_zero() -> None:
