@@ -97,6 +97,7 @@ size_t th_sizeof_model(void) { return sizeof(VehicleModel); }
 size_t th_sizeof_controller(void) { return sizeof(LawController); }
 size_t th_sizeof_plant(void) { return sizeof(Plant); }
 size_t th_sizeof_terms(void) { return sizeof(VehicleEarthTerms); }
+size_t th_sizeof_attitude(void) { return sizeof(VehicleAttitude); }
 size_t th_sizeof_gains(void) { return sizeof(LawGains); }
 size_t th_sizeof_env(void) { return sizeof(PlantEnv); }
 size_t th_sizeof_payload(void) { return sizeof(PlantPayload); }
@@ -273,6 +274,7 @@ SIGNATURES = {
     "th_sizeof_controller": (_Z, []),
     "th_sizeof_plant": (_Z, []),
     "th_sizeof_terms": (_Z, []),
+    "th_sizeof_attitude": (_Z, []),
     "th_sizeof_gains": (_Z, []),
     "th_sizeof_env": (_Z, []),
     "th_sizeof_payload": (_Z, []),
@@ -292,6 +294,8 @@ SIGNATURES = {
     "vehicle_check_pitch": (_INT, [_F, _S, _Z]),
     "vehicle_rotation": (None, [_F, _F, _F, _D]),
     "vehicle_euler_rate": (_INT, [_F, _F, _D]),
+    "vehicle_attitude": (_INT, [_D, _D]),
+    "vehicle_attitude_near": (_INT, [_D, _D, _D]),
     "vehicle_euler_rate_inv": (_INT, [_F, _F, _D]),
     "vehicle_jacobian": (_INT, [_D, _D]),
     "vehicle_jacobian_inv": (_INT, [_D, _D]),
@@ -380,6 +384,7 @@ def lib(tmp_path_factory):
         fn.restype = res
         fn.argtypes = args
     assert dll.th_sizeof_terms() == 8 * N_TERMS
+    assert dll.th_sizeof_attitude() == 8 * ATTITUDE_DOUBLES
     assert dll.th_sizeof_gains() == 8 * 6 * len(GAIN_NAMES)
     return dll
 
@@ -585,6 +590,40 @@ def test_kinematics(lib):
             worst = max(worst, rel_err(c, p))
     print(f"\nkinematics, max rel. error: {worst:.3g}")
     assert worst <= 1e-12
+
+
+#: VehicleAttitude: angle[3], sin[3], cos[3], R[3][3], T[3][3].
+ATTITUDE_DOUBLES = 27
+NEAR_ANGLE = 0.03125  # VEH_NEAR_ANGLE
+
+
+def test_attitude_near_is_libm_to_an_ulp(lib):
+    """vehicle_attitude_near (the RK4 stages' angle addition) against libm's sin and cos."""
+    rng = np.random.default_rng(13)
+    worst_sc, worst_t = 0.0, 0.0
+    for _ in range(2000):
+        e0 = vec(np.r_[0, 0, 0, rng.uniform(-np.pi, np.pi), rng.uniform(-1.4, 1.4),
+                       rng.uniform(-np.pi, np.pi)])
+        # steps up to the limit, and some beyond it (libm then)
+        e1 = vec(e0 + np.r_[0, 0, 0, rng.uniform(-1.5 * NEAR_ANGLE, 1.5 * NEAR_ANGLE, 3)])
+        e1[4] = np.clip(e1[4], -1.45, 1.45)
+        base, near, exact = (np.zeros(ATTITUDE_DOUBLES) for _ in range(3))
+        assert lib.vehicle_attitude(dp(e0), dp(base)) == 0
+        assert lib.vehicle_attitude_near(dp(e1), dp(base), dp(near)) == 0
+        assert lib.vehicle_attitude(dp(e1), dp(exact)) == 0
+        np.testing.assert_array_equal(near[:3], e1[3:])
+        far = np.abs(e1[3:] - e0[3:]) > NEAR_ANGLE
+        for k in np.flatnonzero(far):  # beyond the limit: libm's values exactly
+            assert near[3 + k] == exact[3 + k] and near[6 + k] == exact[6 + k]
+        worst_sc = max(worst_sc, float(np.abs(near[3:18] - exact[3:18]).max()))
+        worst_t = max(worst_t, rel_err(near[18:], exact[18:]))
+    print(f"\nattitude by angle addition: sin, cos, R within {worst_sc:.2g}; T {worst_t:.2g} rel.")
+    assert worst_sc <= 8e-16  # a few ulps of 1; a wrong series term shows as >= 1e-12
+    assert worst_t <= 1e-14
+    pitched = vec([0, 0, 0, 0.1, 0.5 * np.pi, 0.2])
+    base = np.zeros(ATTITUDE_DOUBLES)
+    assert lib.vehicle_attitude(dp(vec([0, 0, 0, 0.1, 1.5, 0.2])), dp(base)) == 0
+    assert lib.vehicle_attitude_near(dp(pitched), dp(base), dp(np.zeros(27))) == 2  # pitch
 
 
 def test_body_dynamics_and_earth_frame_terms(lib, vehicles):
