@@ -1,7 +1,8 @@
 """A fixed-step, multi-rate co-simulation master on fmpy's low-level FMI 2.0 API.
 
-A system is a list of blocks — FMU components and Python blocks (reference
-trajectory, disturbance schedule, estimator) — and connections from one block's
+A system is a list of blocks — FMU components, table blocks (signals known in
+advance: the reference trajectory, the disturbance schedule) and Python blocks
+(an estimator) — and connections from one block's
 output to another's input, by variable name (``"plant.eta[3]"``). All signals
 live in one float vector; every block reads its inputs from it and writes its
 outputs into it, through index arrays resolved once, so a step makes no Python
@@ -14,8 +15,9 @@ period, a whole multiple of it. ``order="gauss-seidel"`` (default) steps the due
 blocks one after the other in the given order, each reading the outputs the
 previous ones have just produced: with the controller before the plant, the
 plant sees the wrench the controller computed at the start of the step, as a
-sampled controller does. ``order="jacobi"`` gives every block the outputs of the
-previous macro step, so a controller's command reaches the plant one step late.
+sampled controller does. ``order="jacobi"`` gives every block (FMU or Python)
+the signals as they were at the start of the macro step, so a controller's
+command reaches the plant one step late.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from __future__ import annotations
 import ctypes
 import functools
 import math
+import signal
+import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -115,13 +119,17 @@ class TableBlock:
     held_outputs: bool = field(default=True, init=False)
 
     def __post_init__(self) -> None:
-        v = np.ascontiguousarray(self.values, dtype=float)
-        if v.ndim != 2 or v.shape[0] < 1 or v.shape[1] != len(self.output_names):
-            raise ValueError(f"{self.name}: values must be (rows >= 1, {len(self.output_names)}),"
-                             f" got shape {np.shape(self.values)}")
-        if not np.isfinite(v).all():
-            raise ValueError(f"{self.name}: values must be finite")
-        self.values = v
+        self.values = _table_values(self)
+
+
+def _table_values(b: TableBlock) -> np.ndarray:
+    v = np.array(b.values, dtype=float, order="C")
+    if v.ndim != 2 or v.shape[0] < 1 or v.shape[1] != len(b.output_names):
+        raise ValueError(f"{b.name}: values must be (rows >= 1, {len(b.output_names)}),"
+                         f" got shape {np.shape(b.values)}")
+    if not np.isfinite(v).all():
+        raise ValueError(f"{b.name}: values must be finite")
+    return v
 
 
 @dataclass(frozen=True)
@@ -302,6 +310,8 @@ class Cosimulation:
         self.blocks = list(blocks)
         self.layout = layout
         self.signals = np.zeros(len(layout))
+        self._prev = np.zeros(len(layout))
+        self._cs_run = stepper.cs_run()  # before any FMU starts: a missing build fails first
         for fmu in self._fmus:
             if fmu is not None:
                 # inputs read from their source slots
@@ -310,7 +320,9 @@ class Cosimulation:
                 fmu.bind(self.signals)
         self._py_in = []
         self._py_out = []
-        self._tables = {i: b.values for i, b in enumerate(blocks) if isinstance(b, TableBlock)}
+        # Checked again (and copied) here: the C loop reads rows x outputs doubles.
+        self._tables = {i: _table_values(b) for i, b in enumerate(blocks)
+                        if isinstance(b, TableBlock)}
         for b in blocks:
             if isinstance(b, TableBlock):
                 first = self.index[f"{b.name}.{b.output_names[0]}"] if b.output_names else 0
@@ -344,17 +356,23 @@ class Cosimulation:
 
     # ---- running -----------------------------------------------------------
 
-    def _python_step(self, i: int, t: float) -> None:
+    def _python_step(self, i: int, t: float, source: np.ndarray | None = None) -> None:
+        # In Jacobi order the C loop keeps the start-of-step signals in _prev.
+        if source is None:
+            source = self._prev if self.order == "jacobi" else self.signals
         b = self.blocks[i]
-        b.fn(t, self.signals[self._py_in[i]], self.signals[self._py_out[i]])
+        b.fn(t, source[self._py_in[i]], self.signals[self._py_out[i]])
 
     def run(self, t_final: float, progress: Callable[[float], None] | None = None, *,
             timing: bool = False) -> CosimResult:
         """Simulate from 0 to ``t_final``; FMU failures raise :class:`CosimError`.
 
-        The step loop runs in C (:mod:`cosim.stepper`); ``progress(t)`` is called
-        every 1000 macro steps. With ``timing``, ``self.fmi_seconds`` is the wall
-        time spent inside the FMI calls.
+        The step loop runs in C (:mod:`cosim.stepper`), 1000 macro steps per
+        call; ``progress(t)`` is called between them. Ctrl-C (SIGINT, in the main
+        thread) stops the run at the next block step and raises
+        KeyboardInterrupt. With ``timing``, ``self.fmi_seconds`` is the wall time
+        spent inside the FMI calls. When ``t_final`` is not a multiple of the
+        recording period, the last row is the last recording instant before it.
         """
         n_steps = round(t_final / self.macro)
         if n_steps < 1 or abs(n_steps * self.macro - t_final) > 1e-9 * max(1.0, t_final):
@@ -365,22 +383,30 @@ class Cosimulation:
         rec = np.zeros((n_rows, len(self.record_names)))
         state = stepper.State()
         self.fmi_seconds = 0.0
+        self._interrupted = False
+        previous_handler = None
+        if threading.current_thread() is threading.main_thread():
+            # While C runs, a SIGINT that raises would escape a Python block's
+            # callback, where ctypes can only print it; flag it and stop instead.
+            previous_handler = signal.signal(signal.SIGINT, self._on_sigint)
         try:
             self._initialize(t_final)
-            system, keep = self._plan(t_rec, rec, timing)
-            run = stepper.cs_run()
-            chunk = n_steps + 1 if progress is None else _PROGRESS_EVERY
+            system, _keep = self._plan(t_rec, rec, timing)
             while state.k <= n_steps:
                 if progress is not None and state.k < n_steps:
                     progress(state.k * self.macro)
-                rc = run(ctypes.byref(system), n_steps, state.k + chunk, ctypes.byref(state))
+                rc = self._cs_run(ctypes.byref(system), n_steps, state.k + _PROGRESS_EVERY,
+                                  ctypes.byref(state))
+                if self._interrupted:
+                    raise KeyboardInterrupt
                 if rc != stepper.DONE:
                     self._failed(rc, state)
-            del keep
         except CosimError as exc:
             exc.result = CosimResult(t_rec[:state.row], self.record_names, rec[:state.row])
             raise
         finally:
+            if previous_handler is not None:
+                signal.signal(signal.SIGINT, previous_handler)
             self.fmi_seconds = state.fmi_seconds
             self._terminate()
         return CosimResult(t_rec[:state.row], self.record_names, rec[:state.row])
@@ -424,7 +450,9 @@ class Cosimulation:
         sys_.blocks = blocks
         sys_.jacobi = self.order == "jacobi"
         sys_.macro = self.macro
+        sys_.n_signals = len(self.signals)
         sys_.signals = ptr(self.signals)
+        sys_.prev = ptr(self._prev)
         self._py_error: BaseException | None = None
         callback = stepper.PYTHON_FN(self._callback)
         keep += [blocks, callback]
@@ -440,8 +468,13 @@ class Cosimulation:
         sys_.timing = int(timing)
         return sys_, keep
 
+    def _on_sigint(self, signum: int, frame: Any) -> None:
+        self._interrupted = True
+
     def _callback(self, i: int, t: float) -> int:
         # An exception must not cross the C loop: keep it, stop, raise it in run().
+        if self._interrupted:
+            return 1
         try:
             self._python_step(i, t)
         except BaseException as exc:  # re-raised by _failed, outside the C loop
@@ -450,21 +483,31 @@ class Cosimulation:
         return 0
 
     def _failed(self, rc: int, state: stepper.State) -> None:
-        if rc == stepper.PYTHON_FAILED and self._py_error is not None:
+        name = self.blocks[state.block].name if 0 <= state.block < len(self.blocks) else None
+        if rc == stepper.PYTHON_FAILED:
             exc, self._py_error = self._py_error, None
-            raise exc
-        f = self._fmus[state.block] if 0 <= state.block < len(self._fmus) else None
+            if exc is not None:
+                raise exc
+            raise RuntimeError(f"{name}: the Python block stopped the run at t = {state.t:.6g} s "
+                               "without an exception")
+        f = self._fmus[state.block] if name is not None else None
         if rc == stepper.FMU_FAILED and f is not None:
             f.check(state.status, stepper.CALL_NAMES[state.call], state.t)
-        raise RuntimeError(f"cosim stepper: bad plan at block {state.block} (result {rc})")
+        reason = (stepper.REASONS[state.reason] if 0 <= state.reason < len(stepper.REASONS)
+                  else f"reason {state.reason}")
+        where = f"block {name!r}" if name is not None else "the system"
+        raise RuntimeError(f"cosim stepper: bad plan for {where}: {reason} (result {rc})")
 
     def _initialize(self, t_final: float) -> None:
+        for f in self._fmus:
+            if f is not None:
+                f.log.clear()  # a failure quotes this run's messages only
         for i, fmu in enumerate(self._fmus):
             # Python and table blocks produce their t = 0 outputs before the FMUs start
             if i in self._tables:
                 self.signals[self._py_out[i]] = self._tables[i][0]
             elif fmu is None:
-                self._python_step(i, 0.0)
+                self._python_step(i, 0.0, self.signals)
         for f in self._fmus:
             if f is None:
                 continue

@@ -9,12 +9,29 @@ from __future__ import annotations
 import ctypes
 import functools
 import importlib.resources
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 FMU, PYTHON, TABLE = 0, 1, 2
 SET_REAL, DO_STEP, GET_REAL, CALLBACK = 0, 1, 2, 3
 DONE, FMU_FAILED, PYTHON_FAILED, BAD_PLAN = 0, 1, 2, 3
 CALL_NAMES = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal", "Python block")
+#: enum cs_reason, as sentences.
+REASONS = (
+    "no reason",
+    "a step that is not a whole positive multiple of the macro step",
+    "an unknown block kind",
+    "a Python block and no callback",
+    "an FMU block without its FMI functions or instance",
+    "a table block without rows",
+    "a signal index outside the signal vector",
+    "a bad recording layout",
+    "more recorded rows than the buffers hold",
+)
+ABI_VERSION = 2  # CS_ABI_VERSION of stepper.h
 
 _c_double_p = ctypes.POINTER(ctypes.c_double)
 _c_ssize_p = ctypes.POINTER(ctypes.c_ssize_t)
@@ -53,7 +70,9 @@ class System(ctypes.Structure):
         ("blocks", ctypes.POINTER(Block)),
         ("jacobi", ctypes.c_int),
         ("macro", ctypes.c_double),
+        ("n_signals", ctypes.c_ssize_t),
         ("signals", _c_double_p),
+        ("prev", _c_double_p),
         ("python", PYTHON_FN),
         ("record_every", ctypes.c_ssize_t),
         ("n_cols", ctypes.c_ssize_t),
@@ -79,6 +98,7 @@ class State(ctypes.Structure):
         ("block", ctypes.c_int),
         ("call", ctypes.c_int),
         ("status", ctypes.c_int),
+        ("reason", ctypes.c_int),
         ("t", ctypes.c_double),
         ("fmi_seconds", ctypes.c_double),
     ]
@@ -99,22 +119,56 @@ def library_path() -> Path:
 
 
 @functools.cache
-def cs_run():
-    """``cs_run(system, n_steps, k_end, state)`` from the shared library."""
-    fn = ctypes.CDLL(str(library_path())).cs_run
+def cs_run() -> Callable[..., int]:
+    """``cs_run(system, n_steps, k_end, state)`` from the installed library.
+
+    Raises
+    ------
+    StepperNotFoundError
+        If the library is not installed.
+    RuntimeError
+        If it was built from another version of ``stepper.h`` (a stale build).
+    """
+    dll = ctypes.CDLL(str(library_path()))
+    dll.cs_abi_version.restype = ctypes.c_int
+    dll.cs_sizeof.restype = ctypes.c_size_t
+    dll.cs_sizeof.argtypes = [ctypes.c_int]
+    built = (dll.cs_abi_version(), *(dll.cs_sizeof(i) for i in range(3)))
+    expected = (ABI_VERSION, *(ctypes.sizeof(c) for c in (Block, System, State)))
+    if built != expected:
+        raise RuntimeError(f"{library_path()} does not match cosim/stepper.py (version and "
+                           f"struct sizes {built}, expected {expected}): reinstall the package")
+    fn = dll.cs_run
     fn.argtypes = [ctypes.POINTER(System), ctypes.c_ssize_t, ctypes.c_ssize_t,
                    ctypes.POINTER(State)]
     fn.restype = ctypes.c_int
     return fn
 
 
-def address(fn) -> int:
-    """The address of a ctypes foreign function, for a function-pointer field."""
+def address(fn: ctypes._CFuncPtr) -> int:
+    """The address of a ctypes foreign function, for a function-pointer field.
+
+    Parameters
+    ----------
+    fn : ctypes foreign function
+        E.g. one of fmpy's resolved FMI functions.
+    """
     return ctypes.cast(fn, ctypes.c_void_p).value
 
 
-def pointer(array, ctype=ctypes.c_double):
-    """A ctypes pointer to a contiguous numpy array's data (the array must outlive it)."""
+def pointer(array: np.ndarray, ctype: type = ctypes.c_double) -> Any:
+    """A ctypes pointer to the data of a contiguous numpy array of ``ctype``'s type.
+
+    The array must outlive the pointer. The C loop reads the data as ``ctype``,
+    so the dtype must match it exactly.
+
+    Raises
+    ------
+    ValueError
+        If the array is not C-contiguous or its dtype is not ``ctype``'s.
+    """
     if not array.flags["C_CONTIGUOUS"]:
-        raise ValueError("the stepper needs contiguous arrays")
+        raise ValueError("the stepper needs C-contiguous arrays")
+    if array.dtype != np.dtype(ctype):
+        raise ValueError(f"the stepper needs {np.dtype(ctype)} data, got {array.dtype}")
     return array.ctypes.data_as(ctypes.POINTER(ctype))

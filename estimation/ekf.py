@@ -848,9 +848,15 @@ class NavigationEKF(ExtendedKalmanFilter):
 
     @property
     def F(self) -> NDArray[np.float64]:
-        """State transition of the last interval (11×11; set by :meth:`propagate`)."""
+        """State transition of the last interval (11×11; set by :meth:`propagate`).
+
+        Read-only while it is the one :meth:`propagate` computed (a copy: an
+        in-place edit would be lost); assign ``F`` to replace it.
+        """
         if self._fresh:
-            return self._fa[:, :DIM_X].copy()
+            f = self._fa[:, :DIM_X].copy()
+            f.flags.writeable = False
+            return f
         return self._F
 
     @F.setter
@@ -865,6 +871,7 @@ class NavigationEKF(ExtendedKalmanFilter):
             g = self._fa[:, DIM_X:17]
             q = (g * self._var_u) @ g.T
             q[_DIAG] += self._dt_b * self._q_bias_rate
+            q.flags.writeable = False  # as F: computed on access, assign Q to replace it
             return q
         return self._Q
 
@@ -878,7 +885,7 @@ class NavigationEKF(ExtendedKalmanFilter):
         if getattr(self, "_fresh", False):
             f, q = self.F, self.Q
             self._fresh = False
-            self._F, self._Q = f, q
+            self._F, self._Q = np.array(f), np.array(q)  # writable, as assigned ones
 
     def predict(self, u: Any = 0) -> None:
         """filterpy's predict: :meth:`predict_x`, then P = F P Fᵀ + Q, then the prior saved.
@@ -1312,11 +1319,14 @@ class NavigationEKF(ExtendedKalmanFilter):
             Time of the samples, s (increasing from call to call).
         accel, gyro : list of 3 float, or None
             The IMU sample at ``t`` (e.g. an array's ``tolist()``); None holds
-            the last sample over the interval.
+            the last sample over the interval. The filter keeps them for the
+            next interval, so they are copied (a caller may reuse its lists).
         depth, mag : float or None
             Depth (m) and heading (rad) samples, or None.
         """
         t = float(t)
+        if accel is not None and gyro is not None:
+            accel, gyro = list(accel), list(gyro)
         if accel is None or gyro is None:
             if self._u_last is None:
                 raise ValueError(f"EKF step at t = {t!r} s: the first step needs an IMU sample")

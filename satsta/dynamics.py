@@ -57,7 +57,7 @@ def coriolis_force_of(m: np.ndarray, nu: np.ndarray) -> np.ndarray:
     """C(ν)ν for a symmetric inertia ``m``, without forming C(ν) (Fossen 2011, Thm 3.2).
 
     With the momentum [a; b] = m ν, C(ν)ν = [ν₂ × a; ν₁ × a + ν₂ × b]; equal to
-    ``coriolis_of(m, nu) @ nu`` and computed the way the C model computes it.
+    ``coriolis_of(m, nu) @ nu``, in the form the C model uses.
     """
     ab = m @ nu
     s2 = skew(nu[3:])

@@ -8,10 +8,12 @@ satsta.reference bit for bit, independently of the plant FMU.
 from __future__ import annotations
 
 import math
+import signal
 
 import numpy as np
 import pytest
 
+from cosim import stepper
 from cosim.fmu_files import fmu_path
 from cosim.fmu_params import controller_parameters, vehicle_parameters
 from cosim.master import (
@@ -148,8 +150,9 @@ def test_a_python_block_exception_surfaces_and_frees_the_fmus(leonard, gains):
     sim, _ = _system(leonard, gains, "sat-sta", raise_at=1.0)
     with pytest.raises(ZeroDivisionError, match=r"plant block gave up at 1\.0"):
         sim.run(3.0)
+    assert all(f.slave.component is None for f in sim._fmus if f is not None)
     # the FMU instances were freed: the same system runs again from the start
-    with pytest.raises(ZeroDivisionError):
+    with pytest.raises(ZeroDivisionError, match=r"gave up at 1\.0"):
         sim.run(3.0)
     fine, _ = _system(leonard, gains, "sat-sta")
     assert len(fine.run(1.0).t) == 101
@@ -162,3 +165,73 @@ def test_progress_is_reported_every_1000_macro_steps(leonard, gains):
     assert seen == pytest.approx([0.0, 10.0, 20.0])
     plain, _ = _system(leonard, gains, "pid")
     np.testing.assert_array_equal(result.values, plain.run(25.0).values)
+
+
+def _counter_pair(order: str, **kwargs) -> Cosimulation:
+    """a writes k = t / h; b copies what it reads of a: in Jacobi order, a's previous value."""
+
+    def count(t, _inputs, out):
+        out[0] = round(t / 0.01)
+
+    def copy(_t, inputs, out):
+        out[0] = inputs[0]
+
+    blocks = [PythonBlock("a", 0.01, ["y"], count),
+              PythonBlock("b", 0.01, ["z"], copy, input_names=["y"])]
+    return Cosimulation(blocks, [Connection("a.y", "b.y")], order=order, **kwargs)
+
+
+def test_jacobi_gives_python_blocks_the_start_of_step_signals():
+    gs = _counter_pair("gauss-seidel").run(0.2)
+    np.testing.assert_array_equal(gs["b.z"], gs["a.y"])
+    jac = _counter_pair("jacobi").run(0.2)
+    np.testing.assert_array_equal(jac["a.y"], gs["a.y"])
+    # one step late (the last row holds the last step's values, so it is left out)
+    np.testing.assert_array_equal(jac["b.z"][1:-1], jac["a.y"][:-2])
+    assert np.any(jac["b.z"] != gs["b.z"])
+
+
+def test_a_recording_period_keeps_every_third_row():
+    full = _counter_pair("gauss-seidel").run(0.2)
+    part = _counter_pair("gauss-seidel", record_period=0.03).run(0.2)
+    # 0.2 s is not a multiple of 0.03 s: the last row is at 0.18 s
+    np.testing.assert_allclose(part.t, np.arange(7) * 0.03, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(part.values, full.values[:19:3])
+    np.testing.assert_array_equal(part["a.y"], np.arange(0, 19, 3))
+
+
+def test_timing_reports_the_time_inside_fmi_calls(leonard, gains):
+    sim, _ = _system(leonard, gains, "pid")
+    sim.run(1.0)
+    assert sim.fmi_seconds == 0.0
+    sim.run(1.0, timing=True)
+    assert sim.fmi_seconds > 0.0
+
+
+def test_ctrl_c_stops_a_run_with_python_blocks_and_frees_the_fmus(leonard, gains):
+    sim, _ = _system(leonard, gains, "sat-sta")
+    plant = sim.blocks[2]
+    inner = plant.fn
+    calls = {"after": 0}
+
+    def interrupting(t, inputs, out):
+        inner(t, inputs, out)
+        if math.isclose(t, 1.0):
+            signal.raise_signal(signal.SIGINT)
+        elif t > 1.0:
+            calls["after"] += 1
+
+    plant.fn = interrupting
+    before = signal.getsignal(signal.SIGINT)
+    with pytest.raises(KeyboardInterrupt):
+        sim.run(5.0)
+    assert calls["after"] == 0  # stopped at the next block step
+    assert signal.getsignal(signal.SIGINT) is before  # the handler is restored
+    assert all(f.slave.component is None for f in sim._fmus if f is not None)
+
+
+def test_the_stepper_takes_only_arrays_of_its_own_type():
+    with pytest.raises(ValueError, match="float64 data, got float32"):
+        stepper.pointer(np.zeros(3, dtype=np.float32))
+    with pytest.raises(ValueError, match="C-contiguous"):
+        stepper.pointer(np.zeros((3, 3))[:, 0])

@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 199309L
 #include "stepper.h"
 
+#include <string.h>
 #include <time.h>
 
 static double now(void) {
@@ -27,6 +28,55 @@ static int failed(cs_state *st, int block, int call, int status, double t) {
     return call == CS_CALLBACK ? CS_PYTHON_FAILED : CS_FMU_FAILED;
 }
 
+static int bad_plan(cs_state *st, int block, int reason) {
+    st->block = block;
+    st->reason = reason;
+    return CS_BAD_PLAN;
+}
+
+static int indices_ok(const ptrdiff_t *idx, ptrdiff_t n, ptrdiff_t bound) {
+    for (ptrdiff_t j = 0; j < n; j++)
+        if (idx[j] < 0 || idx[j] >= bound) return 0;
+    return 1;
+}
+
+/* Everything the loop trusts, checked once per call: a wrong plan is an
+ * error code, never a read outside a buffer. */
+static int check_plan(const cs_system *sys, cs_state *st) {
+    if (!sys->signals || (sys->jacobi && !sys->prev)) return bad_plan(st, -1, CS_BAD_INDEX);
+    if (sys->record_every < 1 || !sys->t_rec || !sys->rec
+        || !indices_ok(sys->before_col, sys->n_before, sys->n_cols)
+        || !indices_ok(sys->after_col, sys->n_after, sys->n_cols))
+        return bad_plan(st, -1, CS_BAD_RECORDING);
+    if (!indices_ok(sys->before_sig, sys->n_before, sys->n_signals)
+        || !indices_ok(sys->after_sig, sys->n_after, sys->n_signals))
+        return bad_plan(st, -1, CS_BAD_INDEX);
+    for (int i = 0; i < sys->n_blocks; i++) {
+        const cs_block *b = &sys->blocks[i];
+        const int outputs_ok = b->out_first >= 0
+                               && b->out_first + (ptrdiff_t)b->n_out <= sys->n_signals;
+        if (b->ratio < 1) return bad_plan(st, i, CS_BAD_RATIO);
+        switch (b->kind) {
+        case CS_FMU:
+            if (!b->component || !b->set_real || !b->do_step || !b->get_real)
+                return bad_plan(st, i, CS_NO_FUNCTION);
+            if (!outputs_ok || !indices_ok(b->in_idx, (ptrdiff_t)b->n_in, sys->n_signals))
+                return bad_plan(st, i, CS_BAD_INDEX);
+            break;
+        case CS_TABLE:
+            if (!b->table || b->n_rows < 1) return bad_plan(st, i, CS_BAD_TABLE);
+            if (!outputs_ok) return bad_plan(st, i, CS_BAD_INDEX);
+            break;
+        case CS_PYTHON:
+            if (!sys->python) return bad_plan(st, i, CS_NO_CALLBACK);
+            break;
+        default:
+            return bad_plan(st, i, CS_BAD_KIND);
+        }
+    }
+    return CS_DONE;
+}
+
 /* One FMU step from t: inputs in, fmi2DoStep, outputs out. Statuses above
  * fmi2Warning fail the run; a warning is the FMU's to log. */
 static int step_fmu(const cs_system *sys, int i, double t, cs_state *st) {
@@ -34,7 +84,7 @@ static int step_fmu(const cs_system *sys, int i, double t, cs_state *st) {
     double t0 = sys->timing ? now() : 0.0;
     int rc;
     if (b->n_in) {
-        if (!sys->jacobi) gather(b, sys->signals);
+        gather(b, sys->jacobi ? sys->prev : sys->signals);
         rc = b->set_real(b->component, b->in_vr, b->n_in, b->in_buf);
         if (rc > 1) return failed(st, i, CS_SET_REAL, rc, t);
     }
@@ -51,27 +101,22 @@ static int step_fmu(const cs_system *sys, int i, double t, cs_state *st) {
 static void step_table(const cs_block *b, ptrdiff_t k, double *signals) {
     ptrdiff_t j = k / b->ratio;
     if (j >= b->n_rows) j = b->n_rows - 1;
-    const double *src = b->table + j * (ptrdiff_t)b->n_out;
-    for (size_t c = 0; c < b->n_out; c++) signals[b->out_first + (ptrdiff_t)c] = src[c];
+    memcpy(signals + b->out_first, b->table + j * (ptrdiff_t)b->n_out, b->n_out * sizeof(double));
 }
 
 int cs_run(const cs_system *sys, ptrdiff_t n_steps, ptrdiff_t k_end, cs_state *st) {
+    st->block = -1;
+    st->reason = CS_PLAN_OK;
+    int rc = check_plan(sys, st);
+    if (rc != CS_DONE) return rc;
     if (k_end > n_steps + 1) k_end = n_steps + 1;
-    for (int i = 0; i < sys->n_blocks; i++) {
-        const cs_block *b = &sys->blocks[i];
-        if (b->ratio < 1 || (b->kind == CS_PYTHON && !sys->python)
-            || (b->kind == CS_TABLE && b->n_rows < 1)) {
-            st->block = i;
-            return CS_BAD_PLAN;
-        }
-    }
     for (; st->k < k_end; st->k++) {
         const ptrdiff_t k = st->k;
         const double t = (double)k * sys->macro;
         const int recording = k % sys->record_every == 0;
         double *row = sys->rec + st->row * sys->n_cols;
         if (recording) {
-            if (st->row >= sys->n_rows_cap) return CS_BAD_PLAN;
+            if (st->row >= sys->n_rows_cap) return bad_plan(st, -1, CS_ROWS_FULL);
             sys->t_rec[st->row] = t;
             record(sys->signals, row, sys->n_before, sys->before_col, sys->before_sig);
         }
@@ -82,26 +127,21 @@ int cs_run(const cs_system *sys, ptrdiff_t n_steps, ptrdiff_t k_end, cs_state *s
             }
             continue;
         }
-        if (sys->jacobi) {
-            for (int i = 0; i < sys->n_blocks; i++) {
-                const cs_block *b = &sys->blocks[i];
-                if (b->kind == CS_FMU && k % b->ratio == 0) gather(b, sys->signals);
-            }
-        }
+        if (sys->jacobi) memcpy(sys->prev, sys->signals, (size_t)sys->n_signals * sizeof(double));
         for (int i = 0; i < sys->n_blocks; i++) {
             const cs_block *b = &sys->blocks[i];
             if (k % b->ratio) continue;
             switch (b->kind) {
-            case CS_FMU: {
-                int rc = step_fmu(sys, i, t, st);
+            case CS_FMU:
+                rc = step_fmu(sys, i, t, st);
                 if (rc != CS_DONE) return rc;
                 break;
-            }
             case CS_TABLE:
                 step_table(b, k, sys->signals);
                 break;
-            default:
+            case CS_PYTHON:
                 if (sys->python(i, t)) return failed(st, i, CS_CALLBACK, 0, t);
+                break;
             }
         }
         if (recording) {
@@ -110,4 +150,15 @@ int cs_run(const cs_system *sys, ptrdiff_t n_steps, ptrdiff_t k_end, cs_state *s
         }
     }
     return CS_DONE;
+}
+
+int cs_abi_version(void) { return CS_ABI_VERSION; }
+
+size_t cs_sizeof(int which) {
+    switch (which) {
+    case 0: return sizeof(cs_block);
+    case 1: return sizeof(cs_system);
+    case 2: return sizeof(cs_state);
+    default: return 0;
+    }
 }

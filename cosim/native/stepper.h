@@ -4,7 +4,9 @@
  * execution order, rates, recording) and hands the plan to cs_run, which
  * executes it: per macro step, every due block in order — an FMU through its
  * own FMI 2.0 functions, a table block by copying a row, a Python block
- * through a callback. Moving the loop here takes the Python interpreter out
+ * through a callback. In Jacobi order every block reads the signals as they
+ * were at the start of the step (a copy, prev); in Gauss-Seidel order the
+ * signals as the blocks before it in the step left them. Moving the loop here takes the Python interpreter out
  * of the 10 ms step; the semantics are the ones documented in cosim/master.py.
  *
  * The stepper knows nothing of the FMUs' models; it only calls the FMI
@@ -26,6 +28,21 @@ typedef int (*cs_python_fn)(int block, double t);
 enum cs_kind { CS_FMU = 0, CS_PYTHON = 1, CS_TABLE = 2 };
 enum cs_call { CS_SET_REAL = 0, CS_DO_STEP = 1, CS_GET_REAL = 2, CS_CALLBACK = 3 };
 enum cs_result { CS_DONE = 0, CS_FMU_FAILED = 1, CS_PYTHON_FAILED = 2, CS_BAD_PLAN = 3 };
+/* Why a plan is bad (cs_state.reason with CS_BAD_PLAN). */
+enum cs_reason {
+    CS_PLAN_OK = 0,
+    CS_BAD_RATIO,       /* a block's ratio < 1 */
+    CS_BAD_KIND,        /* an unknown block kind */
+    CS_NO_CALLBACK,     /* a Python block and no callback */
+    CS_NO_FUNCTION,     /* an FMU block without its FMI functions or component */
+    CS_BAD_TABLE,       /* a table block without rows */
+    CS_BAD_INDEX,       /* a signal index outside the signal vector */
+    CS_BAD_RECORDING,   /* record_every < 1, a column outside the row, or no buffers */
+    CS_ROWS_FULL        /* more rows than the recording buffers hold */
+};
+/* Version of this interface: cosim.stepper checks it, and the struct sizes,
+ * before the first run, so a stale build fails loudly instead of misreading. */
+#define CS_ABI_VERSION 2
 
 typedef struct {
     int kind;             /* enum cs_kind */
@@ -54,7 +71,9 @@ typedef struct {
     cs_block *blocks;         /* in execution order */
     int jacobi;               /* 1: every block reads the previous step's outputs */
     double macro;             /* macro step, s */
+    ptrdiff_t n_signals;
     double *signals;
+    double *prev;             /* n_signals: the signals at the start of a Jacobi step */
     cs_python_fn python;      /* may be NULL when there is no Python block */
     /* recording, every `record_every` macro steps, into rec[row][col] */
     ptrdiff_t record_every;
@@ -72,8 +91,9 @@ typedef struct {
 typedef struct {
     ptrdiff_t k;          /* next macro step to run */
     ptrdiff_t row;        /* recorded rows so far */
-    /* after a failure: which block and call, its status and time */
-    int block, call, status;
+    /* after a failure: which block (-1: none) and call, its status and time;
+     * for CS_BAD_PLAN the reason (enum cs_reason) */
+    int block, call, status, reason;
     double t;
     double fmi_seconds;   /* with timing: time inside FMI calls so far */
 } cs_state;
@@ -82,5 +102,9 @@ typedef struct {
  * records the final values). Returns enum cs_result; on failure state names
  * the block and call, and holds the rows recorded up to it. */
 int cs_run(const cs_system *sys, ptrdiff_t n_steps, ptrdiff_t k_end, cs_state *state);
+
+/* CS_ABI_VERSION, and sizeof cs_block, cs_system, cs_state. */
+int cs_abi_version(void);
+size_t cs_sizeof(int which);
 
 #endif

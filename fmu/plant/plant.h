@@ -99,7 +99,7 @@ int plant_derivative(const VehicleModel *v, const double *x, const double *f_cmd
 /* One classical RK4 step of length dt with f_cmd, w and env held (the payload
  * wrench is evaluated in every stage); x_out may equal x. Stages 2-4 take the
  * sines and cosines of their Euler angles from those at x by angle addition
- * (vehicle_attitude_near; libm's values to about 1e-16). */
+ * (vehicle_attitude_near; libm's values to about 1e-16 absolute). */
 int plant_rk4_step(const VehicleModel *v, const double *x, const double *f_cmd,
                    const double w[6], const PlantEnv *env, double dt, double *x_out);
 

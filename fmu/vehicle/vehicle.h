@@ -138,7 +138,7 @@ int vehicle_euler_rate_inv(double phi, double theta, double T_inv[3][3]);
 int vehicle_attitude(const double eta[6], VehicleAttitude *att);
 /* The same, the sines and cosines taken from those of base by angle addition for
  * every angle within VEH_NEAR_ANGLE of base's (libm's sin and cos for the
- * others): libm's to about 1e-16, for a fraction of the cost. For the RK4
+ * others): libm's to about 1e-16 absolute, for a fraction of the cost. For the RK4
  * stages of the plant, all within h |Theta_dot| of the step's start. */
 int vehicle_attitude_near(const double eta[6], const VehicleAttitude *base, VehicleAttitude *att);
 /* J(eta) = diag(R, T) of eq. (2). */
