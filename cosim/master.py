@@ -44,7 +44,7 @@ from fmpy.fmi2 import (
 from cosim import stepper
 
 _STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
-_PROGRESS_EVERY = 1000  # macro steps between progress calls
+_PROGRESS_EVERY = 1000  # macro steps per C call; progress and Ctrl-C are handled between calls
 
 
 class CosimError(RuntimeError):
