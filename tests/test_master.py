@@ -235,3 +235,18 @@ def test_the_stepper_takes_only_arrays_of_its_own_type():
         stepper.pointer(np.zeros(3, dtype=np.float32))
     with pytest.raises(ValueError, match="C-contiguous"):
         stepper.pointer(np.zeros((3, 3))[:, 0])
+
+
+def test_jacobi_gives_a_table_block_s_consumers_its_previous_row():
+    def copy(_t, inputs, out):
+        out[0] = inputs[0]
+
+    def system(order):
+        blocks = [TableBlock("a", 0.01, ["y"], np.arange(30.0)[:, None]),
+                  PythonBlock("b", 0.01, ["z"], copy, input_names=["y"])]
+        return Cosimulation(blocks, [Connection("a.y", "b.y")], order=order).run(0.2)
+
+    gs, jac = system("gauss-seidel"), system("jacobi")
+    np.testing.assert_array_equal(gs["b.z"], gs["a.y"])
+    np.testing.assert_array_equal(jac["a.y"], gs["a.y"])
+    np.testing.assert_array_equal(jac["b.z"][1:-1], jac["a.y"][:-2])
