@@ -311,6 +311,9 @@ class Cosimulation:
         self.layout = layout
         self.signals = np.zeros(len(layout))
         self._prev = np.zeros(len(layout))
+        # Python blocks read their inputs where the C loop's FMU blocks do: in
+        # Jacobi order the start-of-step copy it keeps in _prev.
+        self._py_source = self._prev if order == "jacobi" else self.signals
         self._cs_run = stepper.cs_run()  # before any FMU starts: a missing build fails first
         for fmu in self._fmus:
             if fmu is not None:
@@ -357,9 +360,8 @@ class Cosimulation:
     # ---- running -----------------------------------------------------------
 
     def _python_step(self, i: int, t: float, source: np.ndarray | None = None) -> None:
-        # In Jacobi order the C loop keeps the start-of-step signals in _prev.
         if source is None:
-            source = self._prev if self.order == "jacobi" else self.signals
+            source = self._py_source
         b = self.blocks[i]
         b.fn(t, source[self._py_in[i]], self.signals[self._py_out[i]])
 
