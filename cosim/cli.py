@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-DOF_NAMES = ("x", "y", "z", "phi", "theta", "psi")
+from satsta.conventions import DOF_NAMES, dof_mask
 
 
 class UserError(Exception):
@@ -39,7 +39,7 @@ def _mask(text: str) -> np.ndarray:
         raise argparse.ArgumentTypeError(
             f"expected DOF names from {', '.join(DOF_NAMES)}, got {text!r}"
         )
-    return np.array([n in names for n in DOF_NAMES])
+    return dof_mask(names)
 
 
 def _cmd_gains_check(args: argparse.Namespace) -> int:
@@ -257,6 +257,7 @@ def _loop_line(label: str, a) -> str:
 def _cmd_pid_design(args: argparse.Namespace) -> int:
     from types import SimpleNamespace
 
+    from cosim import pid_figures
     from cosim.files import write_bytes_atomic
     from cosim.report import png_bytes
     from satsta import pid_design as pd
@@ -301,8 +302,9 @@ def _cmd_pid_design(args: argparse.Namespace) -> int:
             args.out.mkdir(parents=True, exist_ok=True)
             design = SimpleNamespace(continuous=cont, discrete=disc, bandwidth=bandwidth[j],
                                      period=h, dof_name=name)
-            for kind, make in (("bode", pd.bode_figure), ("nyquist", pd.nyquist_figure),
-                               ("step", pd.step_figure)):
+            for kind, make in (("bode", pid_figures.bode_figure),
+                               ("nyquist", pid_figures.nyquist_figure),
+                               ("step", pid_figures.step_figure)):
                 path = args.out / f"pid_{name}_{kind}.png"
                 write_bytes_atomic(path, png_bytes(make(design)))
                 written.append(path)

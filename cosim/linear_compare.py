@@ -87,18 +87,15 @@ from cosim.fmu_files import fmu_path
 from cosim.fmu_params import vehicle_parameters
 from cosim.runner import build_system, scenario_gains
 from cosim.scenario import SCENARIO_DIR, Scenario
+from satsta.conventions import ETA_NAMES, NU_NAMES, TAU_NAMES, dof_index
 from satsta.laws import LAW_NAMES, PidGains
 from satsta.linear import (
-    ETA_NAMES,
-    NU_NAMES,
-    TAU_NAMES,
     ChannelParams,
     channel_params,
     channel_tf,
     operating_point,
 )
 from satsta.pid_design import law_loop
-from satsta.trajectory import dof_index
 from satsta.vehicle import Vehicle, load_vehicle
 
 #: The two channels of the paper's experiments.

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cosim.files import write_bytes_atomic, write_text_atomic
-from satsta.angles import wrap_angle
+from satsta.conventions import ETA_NAMES, ETA_UNITS, TAU_NAMES, TAU_UNITS, wrap_angle
 from satsta.metrics import TrackingMetrics, tracking_metrics
 
 if TYPE_CHECKING:  # matplotlib is imported lazily: the CLI's table commands do not need it.
@@ -98,10 +98,7 @@ FIGURE_DPI = 120
 
 # Indices into η (x, y, z, φ, θ, ψ) and into the wrench (X, Y, Z, K, M, N).
 Z, PSI = 2, 5
-_DOF = ("x", "y", "z", "phi", "theta", "psi")
-_WRENCH = ("X", "Y", "Z", "K", "M", "N")
-_RMSE_UNITS = ("m", "m", "m", "rad", "rad", "rad")
-_INT_UNITS = ("N s", "N s", "N s", "N m s", "N m s", "N m s")
+_INT_UNITS = tuple(f"{u} s" for u in TAU_UNITS)
 _FIXED_COLUMNS = tuple(
     f"{name}[{i}]" for name in ("eta", "eta_d", "tau_cmd") for i in range(1, 7)
 )
@@ -745,8 +742,8 @@ def _metrics_json(all_metrics: dict[str, dict[str, TrackingMetrics]],
             scenarios[scenario][law] = {
                 "duration_s": float(run.t[-1] - run.t[0]),
                 "samples": int(run.t.shape[0]),
-                "rmse": {dof: float(v) for dof, v in zip(_DOF, m.rmse, strict=True)},
-                "int": {w: float(v) for w, v in zip(_WRENCH, m.int, strict=True)},
+                "rmse": {dof: float(v) for dof, v in zip(ETA_NAMES, m.rmse, strict=True)},
+                "int": {w: float(v) for w, v in zip(TAU_NAMES, m.int, strict=True)},
                 "paper_units": vars(depth_yaw(m)),
                 "paper": None if paper is None else {k: float(v) for k, v in vars(paper).items()},
             }
@@ -756,8 +753,8 @@ def _metrics_json(all_metrics: dict[str, dict[str, TrackingMetrics]],
                        "'paper_units' gives z and psi as in the paper's Tables 2 and 3, "
                        "'paper' the published values where there are any.",
         "units": {
-            "rmse": dict(zip(_DOF, _RMSE_UNITS, strict=True)),
-            "int": dict(zip(_WRENCH, _INT_UNITS, strict=True)),
+            "rmse": dict(zip(ETA_NAMES, ETA_UNITS, strict=True)),
+            "int": dict(zip(TAU_NAMES, _INT_UNITS, strict=True)),
             "paper_units": {"rmse_z_m": "m", "rmse_psi_deg": "deg", "int_z": "N s",
                             "int_psi": "N m s"},
         },

@@ -10,23 +10,24 @@ The shipped scenarios are in ``cosim/scenarios/``; a user passes a path to their
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from satsta.config import ConfigError, Table, read_toml
+from satsta.conventions import DOF_NAMES, dof_mask
 from satsta.laws import LAW_NAMES
 from satsta.plant import Payload
-from satsta.trajectory import DOF_NAMES, Segment, Trajectory
+from satsta.trajectory import Segment, Trajectory
 from satsta.vehicle import Vehicle, VehicleError, load_vehicle
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 SHAPES = ("half-sine", "step")
 
 
-class ScenarioError(ValueError):
+class ScenarioError(ConfigError):
     """A scenario file is malformed; the message names the file and the key."""
 
 
@@ -114,118 +115,31 @@ def scenario_path(name_or_path: str | Path) -> Path:
     return shipped
 
 
-class _Reader:
-    """Typed access to one TOML table, with errors that say where and what was expected."""
-
-    def __init__(self, path: Path, table: dict[str, Any], where: str = "") -> None:
-        self.path, self.table, self.where = path, table, where
-        self.used: set[str] = set()
-
-    def _key(self, key: str) -> str:
-        return f"{self.where}{key}"
-
-    def fail(self, key: str, expected: str, got: Any = None) -> ScenarioError:
-        extra = "" if got is None else f", got {got!r}"
-        return ScenarioError(f"{self.path}: key '{self._key(key)}': expected {expected}{extra}")
-
-    def has(self, key: str) -> bool:
-        return key in self.table
-
-    def get(self, key: str, default: Any = None, required: bool = False) -> Any:
-        self.used.add(key)
-        if key not in self.table:
-            if required:
-                raise ScenarioError(f"{self.path}: missing key '{self._key(key)}'")
-            return default
-        return self.table[key]
-
-    def number(self, key: str, default: float | None = None, *, required: bool = False,
-               positive: bool = False, nonnegative: bool = False) -> float:
-        value = self.get(key, default, required)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(key, "a number", value)
-        value = float(value)
-        if not math.isfinite(value):
-            raise self.fail(key, "a finite number", value)
-        if positive and value <= 0.0:
-            raise self.fail(key, "a positive number", value)
-        if nonnegative and value < 0.0:
-            raise self.fail(key, "a non-negative number", value)
-        return value
-
-    def vector(self, key: str, n: int, default: Any = None, *, required: bool = False) -> Any:
-        value = self.get(key, default, required)
-        if value is None:
-            return None
-        if (not isinstance(value, list) or len(value) != n
-                or not all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)):
-            raise self.fail(key, f"a list of {n} numbers", value)
-        arr = np.array(value, dtype=float)
-        if not np.all(np.isfinite(arr)):
-            raise self.fail(key, f"a list of {n} finite numbers", value)
-        return arr
-
-    def string(self, key: str, default: str | None = None, *, required: bool = False,
-               choices: tuple[str, ...] | None = None) -> str:
-        value = self.get(key, default, required)
-        if not isinstance(value, str):
-            raise self.fail(key, "a string", value)
-        if choices is not None and value not in choices:
-            raise self.fail(key, f"one of {', '.join(choices)}", value)
-        return value
-
-    def sub(self, key: str, required: bool = False) -> _Reader | None:
-        value = self.get(key, None, required)
-        if value is None:
-            return None
-        if not isinstance(value, dict):
-            raise self.fail(key, "a table", value)
-        return _Reader(self.path, value, f"{self._key(key)}.")
-
-    def tables(self, key: str) -> list[_Reader]:
-        value = self.get(key, [])
-        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-            raise self.fail(key, "an array of tables ([[...]])", value)
-        return [_Reader(self.path, v, f"{self._key(key)}[{i}].") for i, v in enumerate(value)]
-
-    def done(self) -> None:
-        unknown = sorted(set(self.table) - self.used)
-        if unknown:
-            raise ScenarioError(f"{self.path}: unknown key '{self._key(unknown[0])}'"
-                                + (f" (and {len(unknown) - 1} more)" if len(unknown) > 1 else ""))
-
-
 _VEHICLE_CHANGE_FIELDS = {
     "mass": (), "inertia": (3, 3), "r_g": (3,), "r_b": (3,), "buoyancy": (),
     "added_mass": (6,), "linear_damping": (6,), "quadratic_damping": (6,),
 }
 
 
-def _vehicle(r: _Reader) -> Vehicle:
+def _vehicle(r: Table) -> Vehicle:
     name = r.string("preset", "leonard")
     try:
-        v = load_vehicle(name if not name.endswith(".toml") else r.path.parent / name)
+        v = load_vehicle(name if not name.endswith(".toml") else Path(r.source).parent / name)
     except VehicleError as exc:
-        raise ScenarioError(f"{r.path}: key '{r.where}preset': {exc}") from None
+        raise r.problem("preset", str(exc)) from None
     changes: dict[str, Any] = {}
     for op in ("scale", "add", "set"):
-        t = r.sub(op)
+        t = r.table(op)
         if t is None:
             continue
-        for key in list(t.table):
+        for key in list(t.data):
             if key not in _VEHICLE_CHANGE_FIELDS:
                 raise t.fail(key, f"a vehicle field ({', '.join(_VEHICLE_CHANGE_FIELDS)})")
             shape = _VEHICLE_CHANGE_FIELDS[key]
             if shape == ():
                 value: Any = t.number(key)
-            elif shape == (3, 3):
-                raw = t.get(key)
-                arr = np.array(raw, dtype=float) if isinstance(raw, list) else None
-                if arr is None or arr.shape != (3, 3):
-                    raise t.fail(key, "a 3x3 list of numbers", raw)
-                value = arr
             else:
-                value = t.vector(key, shape[0])
+                value = t.array(key, shape, required=True)
             base = changes.get(key, getattr(v, key))
             changes[key] = (base * value if op == "scale" else
                             base + value if op == "add" else value)
@@ -234,7 +148,7 @@ def _vehicle(r: _Reader) -> Vehicle:
     try:
         return v.replace(**changes) if changes else v
     except VehicleError as exc:
-        raise ScenarioError(f"{r.path}: {r.where[:-1]}: {exc}") from None
+        raise ScenarioError(f"{r.source}: {r.where[:-1]}: {exc}") from None
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
@@ -246,20 +160,15 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         Naming the file, the key and what was expected.
     """
     path = scenario_path(name_or_path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
-    r = _Reader(path, data)
+    r = read_toml(path, ScenarioError)
     name = r.string("name", path.stem)
     description = r.string("description", "")
     duration = r.number("duration", required=True, positive=True)
 
-    plant_vehicle = _vehicle(r.sub("plant_vehicle") or _Reader(path, {}, "plant_vehicle."))
-    controller_vehicle = _vehicle(r.sub("controller_vehicle")
-                                  or _Reader(path, {}, "controller_vehicle."))
+    plant_vehicle = _vehicle(r.table_or_empty("plant_vehicle"))
+    controller_vehicle = _vehicle(r.table_or_empty("controller_vehicle"))
 
-    c = r.sub("controller", required=True)
+    c = r.table("controller", required=True)
     law = c.string("law", "sat-sta", choices=LAW_NAMES)
     gains = c.string("gains", "leonard")
     mask_names = c.get("mask", ["z", "psi"])
@@ -267,11 +176,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             or not all(isinstance(m, str) and m in DOF_NAMES for m in mask_names)):
         raise c.fail("mask", f"a non-empty list of DOF names from {', '.join(DOF_NAMES)}",
                      mask_names)
-    mask = np.array([n in mask_names for n in DOF_NAMES])
+    mask = dof_mask(mask_names)
     period = c.number("period", controller_vehicle.control_period, positive=True)
     c.done()
 
-    p = r.sub("plant") or _Reader(path, {}, "plant.")
+    p = r.table_or_empty("plant")
     plant_step = p.number("step", 0.001, positive=True)
     comm = p.number("communication_step", 0.01, positive=True)
     current = p.vector("current", 3, [0.0, 0.0, 0.0])
@@ -285,7 +194,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         raise ScenarioError(f"{path}: key 'controller.period': expected a whole multiple of "
                             f"plant.communication_step ({comm}), got {period}")
 
-    ref = r.sub("reference", required=True)
+    ref = r.table("reference", required=True)
     initial = ref.vector("initial", 6, required=True)
     segments = []
     for s in ref.tables("segment"):
@@ -306,27 +215,24 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         raise ScenarioError(f"{path}: key 'reference.segment': {exc}") from None
 
     payload = None
-    pl = r.sub("payload")
+    pl = r.table("payload")
     if pl is not None:
-        attach = pl.vector("attach", 3, [0.0, 0.0, 0.0])
+        fields = {
+            "mass": pl.number("mass", required=True, nonnegative=True),
+            "volume": pl.number("volume", 0.0, nonnegative=True),
+            "rope_length": pl.number("rope_length", required=True, positive=True),
+            "floor_depth": pl.number("floor_depth", required=True, positive=True),
+            "transition": pl.number("transition", 0.01, positive=True),
+            "attach": pl.vector("attach", 3, [0.0, 0.0, 0.0]),
+        }
+        pl.done()
         try:
-            payload = Payload(
-                mass=pl.number("mass", required=True, nonnegative=True),
-                volume=pl.number("volume", 0.0, nonnegative=True),
-                rope_length=pl.number("rope_length", required=True, positive=True),
-                floor_depth=pl.number("floor_depth", required=True, positive=True),
-                transition=pl.number("transition", 0.01, positive=True),
-                attach=attach,
-                gravity=plant_vehicle.gravity,
-            )
+            payload = Payload(**fields, gravity=plant_vehicle.gravity)
         except ValueError as exc:
             raise ScenarioError(f"{path}: {exc}") from None
-        pl.done()
 
     estimator = r.string("estimator", "none", choices=("none", "ekf"))
-    seed = r.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise r.fail("seed", "a non-negative integer", seed)
+    seed = r.integer("seed", 0, minimum=0)
     sensors = r.get("sensors")
     tuning = r.get("estimator_tuning")
     for key, table in (("sensors", sensors), ("estimator_tuning", tuning)):

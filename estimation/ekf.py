@@ -96,7 +96,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
 
 from estimation.sensors import ImuSample, SensorConfig, config_from_mapping
-from satsta.angles import wrap_angle
+from satsta.conventions import wrap_angle
 from satsta.kinematics import PITCH_MARGIN, PitchSingularityError
 
 __all__ = [

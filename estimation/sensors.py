@@ -92,7 +92,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from satsta.angles import wrap_angle
+from satsta.conventions import wrap_angle
 from satsta.kinematics import rotation
 from satsta.vehicle import Vehicle
 

@@ -30,13 +30,13 @@ Procedure:
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from satsta.config import ConfigError, read_toml
 from satsta.gains import design_sta_gains, perturbation_bound
 from satsta.laws import AstaGains, PidGains, SatStaGains, StaGains
 from satsta.pid_design import pid_gains_for_laws
@@ -47,7 +47,7 @@ _KEYS = ("gamma", "w_max", "w_dot_max", "k3", "pid_bandwidth", "pid_damping", "a
          "asta_mu")
 
 
-class DesignError(ValueError):
+class DesignError(ConfigError):
     """A gain-design input is missing or invalid."""
 
 
@@ -67,25 +67,32 @@ class DesignInputs:
 
 
 def load_design(name_or_path: str | Path) -> DesignInputs:
-    """Load design inputs by preset name (``"leonard"``) or from a TOML path."""
+    """Load design inputs by preset name (``"leonard"``) or from a TOML path.
+
+    Every input is 6 positive values, one per DOF, or one value for all six.
+
+    Raises
+    ------
+    DesignError
+        For a missing file or key, an unknown key, or a value that is not
+        positive; the message names the file and the key.
+    """
     path = Path(name_or_path)
     if not path.exists():
         path = GAINS_DIR / f"{name_or_path}.toml"
         if not path.exists():
             raise DesignError(f"no gain-design file for '{name_or_path}' ({path} does not exist)")
-    data = tomllib.loads(path.read_text())
-    unknown = set(data) - {*_KEYS, "margin", "description"}
-    if unknown:
-        raise DesignError(f"{path}: unknown key(s) {sorted(unknown)}")
+    t = read_toml(path, DesignError)
     values: dict[str, Any] = {}
     for key in _KEYS:
-        if key not in data:
-            raise DesignError(f"{path}: missing key '{key}'")
-        arr = np.broadcast_to(np.asarray(data[key], dtype=float), (6,)).copy()
-        if not np.all(np.isfinite(arr)) or np.any(arr <= 0.0):
-            raise DesignError(f"{path}: '{key}' must be 6 positive finite values, got {data[key]}")
+        arr = t.array(key, (6,), required=True, broadcast=True)
+        if np.any(arr <= 0.0):
+            raise t.fail(key, "6 positive values (or one)", t.get(key))
         values[key] = arr
-    return DesignInputs(margin=float(data.get("margin", 0.1)), **values)
+    margin = t.number("margin", 0.1, positive=True)
+    t.string("description", "")
+    t.done()
+    return DesignInputs(margin=margin, **values)
 
 
 def design_gains(vehicle: Vehicle, inputs: DesignInputs) -> dict[str, Any]:

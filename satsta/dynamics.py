@@ -11,31 +11,11 @@ All functions are pure; they take a :class:`~satsta.vehicle.Vehicle`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from satsta.kinematics import jacobian, jacobian_dot, jacobian_inv, rotation, skew
-
-if TYPE_CHECKING:
-    from satsta.vehicle import Vehicle
-
-
-def rigid_body_mass(v: Vehicle) -> np.ndarray:
-    """M_RB about the body origin, with the CG at r_g (Fossen 2011, eq. 3.44)."""
-    s = skew(v.r_g)
-    out = np.zeros((6, 6))
-    out[:3, :3] = v.mass * np.eye(3)
-    out[:3, 3:] = -v.mass * s
-    out[3:, :3] = v.mass * s
-    # Parallel-axis theorem: inertia about the origin from inertia about the CG.
-    out[3:, 3:] = v.inertia - v.mass * s @ s
-    return out
-
-
-def mass_matrix(v: Vehicle) -> np.ndarray:
-    """M = M_RB + M_A of eq. (1); M_A = diag(added_mass)."""
-    return rigid_body_mass(v) + np.diag(v.added_mass)
+from satsta.vehicle import Vehicle
 
 
 def coriolis_of(m: np.ndarray, nu: np.ndarray) -> np.ndarray:

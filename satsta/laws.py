@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from satsta.angles import wrap_angle
+from satsta.conventions import wrap_angle
 from satsta.dynamics import earth_frame_terms
 from satsta.gains import sat
 from satsta.vehicle import Vehicle

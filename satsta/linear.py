@@ -73,15 +73,11 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from satsta.conventions import ETA_NAMES, NU_NAMES, TAU_NAMES, dof_index
 from satsta.dynamics import coriolis, damping, restoring
 from satsta.kinematics import rotation, skew
 from satsta.thrusters import force_limits, time_constants
-from satsta.trajectory import dof_index
 from satsta.vehicle import Vehicle
-
-ETA_NAMES = ("x", "y", "z", "phi", "theta", "psi")
-NU_NAMES = ("u", "v", "w", "p", "q", "r")
-TAU_NAMES = ("X", "Y", "Z", "K", "M", "N")
 
 _E = np.eye(3)
 

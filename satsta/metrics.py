@@ -24,7 +24,7 @@ Two interpolation models of the sampled signal are offered through ``hold``:
 Signals are either 1-D (one DOF, scalar result) or 2-D shaped
 ``(n_samples, n_dof)`` (one result per column/DOF).
 
-Angle errors should be wrapped (see :func:`satsta.angles.wrap_angle`) by the
+Angle errors should be wrapped (see :func:`satsta.conventions.wrap_angle`) by the
 caller before computing the RMSE; this module does not know which columns are
 angles.
 """
@@ -209,7 +209,7 @@ def tracking_metrics(
     The error e = ηd − η has its angle columns (3..5) wrapped; INT integrates the
     held controller output ``tau_eta`` (earth frame) as a zero-order hold.
     """
-    from satsta.angles import wrap_angle
+    from satsta.conventions import wrap_angle
 
     e = np.asarray(eta_d, dtype=float) - np.asarray(eta, dtype=float)
     e[:, 3:] = wrap_angle(e[:, 3:])

@@ -95,18 +95,15 @@ from typing import Literal
 import control
 import numpy as np
 import scipy.optimize
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
+from satsta.conventions import ETA_NAMES, dof_index
 from satsta.laws import PidGains
 from satsta.linear import (
-    ETA_NAMES,
     ChannelParams,
     channel_params,
     check_positive,
     discretize,
 )
-from satsta.trajectory import dof_index
 from satsta.vehicle import Vehicle
 
 PidMethod = Literal["tustin", "backward_diff"]
@@ -688,51 +685,6 @@ def design_pid(
     )
 
 
-def design_depth_pid(
-    vehicle: Vehicle, bandwidth: float = 1.0, damping: float = 0.9, **options: object
-) -> PidDesign:
-    """:func:`design_pid` on the depth channel z.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The vehicle.
-    bandwidth, damping : float
-        ω_n (rad/s) and ζ.
-    **options
-        Keyword options of :func:`design_pid`.
-
-    Returns
-    -------
-    PidDesign
-    """
-    return design_pid(vehicle, 2, bandwidth, damping, **options)  # type: ignore[arg-type]
-
-
-def design_yaw_pid(
-    vehicle: Vehicle, bandwidth: float = 1.0, damping: float = 0.9, **options: object
-) -> PidDesign:
-    """:func:`design_pid` on the yaw channel ψ.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The vehicle.
-    bandwidth, damping : float
-        ω_n (rad/s) and ζ.
-    **options
-        Keyword options of :func:`design_pid`.
-
-    Returns
-    -------
-    PidDesign
-    """
-    return design_pid(vehicle, 5, bandwidth, damping, **options)  # type: ignore[arg-type]
-
-
-# ---------------------------------------------------------------- the laws' PID
-
-
 def _per_dof(name: str, value: float | np.ndarray) -> np.ndarray:
     arr = np.broadcast_to(np.asarray(value, dtype=float), (6,))
     for x in arr:
@@ -887,90 +839,3 @@ def _to_tf(sys: control.StateSpace) -> control.TransferFunction:
     nz = np.flatnonzero(np.abs(num) > tiny)
     num = num[nz[0] :] if nz.size else np.array([0.0])
     return control.tf(num, den, sys.dt)
-
-
-# ---------------------------------------------------------------- plots
-
-
-def _figure(**kwargs: object) -> Figure:
-    fig = Figure(**kwargs)  # type: ignore[arg-type]
-    FigureCanvasAgg(fig)  # Agg, without touching pyplot's global backend
-    return fig
-
-
-def bode_figure(design: PidDesign) -> Figure:
-    """Bode plot (python-control ``bode_plot``) of the continuous and discrete loops.
-
-    Parameters
-    ----------
-    design : PidDesign
-        The design.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        On an Agg canvas; save it with ``fig.savefig(path)``.
-    """
-    fig = _figure(figsize=(7.0, 6.0))
-    axes = fig.subplots(2, 1, sharex=True).reshape(2, 1)
-    control.bode_plot(
-        [design.continuous.loop, design.discrete.loop],
-        ax=axes,
-        omega_limits=(0.01 * design.bandwidth, math.pi / design.period),
-        display_margins=True,
-        label=["continuous", f"discrete (h = {design.period:g} s)"],
-        title=f"Loop {design.dof_name}: PID x G",
-    )
-    return fig
-
-
-def nyquist_figure(design: PidDesign) -> Figure:
-    """Nyquist plot (python-control ``nyquist_plot``) of the continuous and discrete loops.
-
-    Parameters
-    ----------
-    design : PidDesign
-        The design.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    fig = _figure(figsize=(6.0, 6.0))
-    ax = fig.subplots()
-    with warnings.catch_warnings():
-        # Poles on the imaginary axis (unit circle) make the contour count approximate.
-        warnings.filterwarnings("ignore", message="number of encirclements")
-        control.nyquist_plot(
-            [design.continuous.loop, design.discrete.loop],
-            ax=ax,
-            label=["continuous", "discrete"],
-            title=f"Nyquist {design.dof_name}",
-        )
-    return fig
-
-
-def step_figure(design: PidDesign, t_final: float | None = None) -> Figure:
-    """Reference-step responses of the continuous and discrete closed loops.
-
-    Parameters
-    ----------
-    design : PidDesign
-        The design.
-    t_final : float, optional
-        Duration, s; default 3 settling times of the continuous loop.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    if t_final is None:
-        t_final = 3.0 * design.continuous.settling_time
-    t_final = check_positive("t_final", t_final)
-    fig = _figure(figsize=(7.0, 4.0))
-    ax = np.array([[fig.subplots()]])
-    for loop, label in ((design.continuous, "continuous"), (design.discrete, "discrete")):
-        resp = control.step_response(loop.closed_loop, t_final)
-        resp.plot(ax=ax, label=label, title=f"Reference step, {design.dof_name}")
-    ax[0, 0].set_ylabel(f"{design.dof_name} (unit step)")
-    return fig

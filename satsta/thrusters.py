@@ -1,25 +1,17 @@
-"""Thruster configuration, allocation with force limits, and first-order thruster lag.
+"""Thruster allocation with force limits, and first-order thruster lag.
 
-τ = B f, where column i of the 6×n configuration matrix B is [dᵢ; rᵢ × dᵢ] for a
-thruster at rᵢ pushing along the unit vector dᵢ (Fossen 2011, §11.2).
+τ = B f with the vehicle's configuration matrix B (:attr:`satsta.vehicle.Vehicle.B`).
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from satsta.vehicle import Vehicle
+from satsta.vehicle import Vehicle
 
 AllocationMethod = Literal["scale", "clip"]
-
-
-def configuration_matrix(v: Vehicle) -> np.ndarray:
-    """The 6×n configuration matrix B of the vehicle's thruster set."""
-    cols = [np.concatenate([t.direction, np.cross(t.position, t.direction)]) for t in v.thrusters]
-    return np.array(cols, dtype=float).T
 
 
 def force_limits(v: Vehicle) -> tuple[np.ndarray, np.ndarray]:

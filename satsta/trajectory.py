@@ -25,59 +25,18 @@ from itertools import pairwise
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from satsta.conventions import DOF_NAMES, N_DOF, dof_index
+
 __all__ = [
-    "DOF_NAMES",
     "NOMINAL_T_FINAL",
     "Segment",
     "Trajectory",
-    "dof_index",
     "min_jerk",
     "nominal_depth_yaw",
 ]
 
-N_DOF = 6
-DOF_NAMES: tuple[str, ...] = ("x", "y", "z", "phi", "theta", "psi")
-_DOF_ALIASES: dict[str, int] = {
-    **{name: i for i, name in enumerate(DOF_NAMES)},
-    "roll": 3,
-    "pitch": 4,
-    "yaw": 5,
-}
-
 #: Duration [s] of the default scenario returned by :func:`nominal_depth_yaw`.
 NOMINAL_T_FINAL = 60.0
-
-
-def dof_index(dof: int | str) -> int:
-    """Resolve a DOF given as index 0..5 or name to its index in ``eta``.
-
-    Parameters
-    ----------
-    dof : int or str
-        ``0..5`` or one of ``'x', 'y', 'z', 'phi', 'theta', 'psi'``
-        (aliases ``'roll', 'pitch', 'yaw'``; case-insensitive).
-
-    Returns
-    -------
-    int
-        Index into ``eta``.
-
-    Raises
-    ------
-    ValueError
-        If `dof` is not a known name or is out of range.
-    """
-    if isinstance(dof, str):
-        try:
-            return _DOF_ALIASES[dof.strip().lower()]
-        except KeyError:
-            raise ValueError(f"unknown DOF name {dof!r}; expected one of {DOF_NAMES}") from None
-    # bool is an int subclass; True as a DOF is almost certainly a bug.
-    if isinstance(dof, bool) or not isinstance(dof, (int, np.integer)):
-        raise ValueError(f"DOF must be an int 0..5 or a name, got {dof!r}")
-    if not 0 <= int(dof) < N_DOF:
-        raise ValueError(f"DOF index must be in 0..5, got {dof}")
-    return int(dof)
 
 
 def min_jerk(

@@ -10,20 +10,23 @@ path wherever a preset name is accepted.
 from __future__ import annotations
 
 import dataclasses
-import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from satsta.config import ConfigError, Table, read_toml
+from satsta.conventions import DOF_NAMES
+from satsta.kinematics import skew
+
 PRESET_DIR = Path(__file__).parent / "presets"
-DOF_NAMES = ("x", "y", "z", "phi", "theta", "psi")
 
 _UNIT_TOLERANCE = 1e-9
 
 
-class VehicleError(ValueError):
+class VehicleError(ConfigError):
     """A vehicle parameter is missing, malformed or physically impossible."""
 
 
@@ -100,16 +103,14 @@ class Vehicle:
 
     def __post_init__(self) -> None:
         _validate(self)
-        from satsta.dynamics import mass_matrix, rigid_body_mass  # local: avoids an import cycle
-
-        # M and M⁻¹ are constant; cached because every model evaluation needs them.
-        object.__setattr__(self, "_M_RB", rigid_body_mass(self))
-        m = mass_matrix(self)
+        # M, M⁻¹, B and B⁺ are constant; computed once because every model
+        # evaluation needs them.
+        m_rb = rigid_body_mass(self.mass, self.inertia, self.r_g)
+        m = m_rb + np.diag(self.added_mass)
+        b = configuration_matrix(self.thrusters)
+        object.__setattr__(self, "_M_RB", m_rb)
         object.__setattr__(self, "_M", m)
         object.__setattr__(self, "_M_inv", np.linalg.inv(m))
-        from satsta.thrusters import configuration_matrix
-
-        b = configuration_matrix(self)
         object.__setattr__(self, "_B", b)
         object.__setattr__(self, "_B_pinv", np.linalg.pinv(b))
 
@@ -157,6 +158,27 @@ class Vehicle:
         return dataclasses.replace(self, **_coerce_fields(changes))
 
 
+def rigid_body_mass(mass: float, inertia: np.ndarray, r_g: np.ndarray) -> np.ndarray:
+    """M_RB of eq. (1) about the body origin, with the CG at r_g (Fossen 2011, eq. 3.44)."""
+    s = skew(r_g)
+    out = np.zeros((6, 6))
+    out[:3, :3] = mass * np.eye(3)
+    out[:3, 3:] = -mass * s
+    out[3:, :3] = mass * s
+    # Parallel-axis theorem: inertia about the origin from inertia about the CG.
+    out[3:, 3:] = inertia - mass * s @ s
+    return out
+
+
+def configuration_matrix(thrusters: tuple[Thruster, ...]) -> np.ndarray:
+    """The 6×n thruster configuration matrix B, τ = B f (Fossen 2011, §11.2).
+
+    Column i is [dᵢ; rᵢ × dᵢ] for a thruster at rᵢ pushing along the unit vector dᵢ.
+    """
+    cols = [np.concatenate([t.direction, np.cross(t.position, t.direction)]) for t in thrusters]
+    return np.array(cols, dtype=float).T
+
+
 def _coerce_fields(values: dict[str, Any]) -> dict[str, Any]:
     out = dict(values)
     for key in ("inertia", "r_g", "r_b", "added_mass", "linear_damping", "quadratic_damping"):
@@ -199,9 +221,9 @@ def _validate(v: Vehicle) -> None:
             raise VehicleError(f"{key}: must be non-negative (dissipative), got {arr.tolist()}")
     # Negative added mass is physical for no hull we model, but the check that
     # matters is that M = M_RB + M_A is positive definite.
-    from satsta.dynamics import mass_matrix  # local: dynamics imports this module
-
-    m_total = mass_matrix(v)
+    m_total = rigid_body_mass(v.mass, inertia, np.asarray(v.r_g, dtype=float)) + np.diag(
+        v.added_mass
+    )
     if np.linalg.eigvalsh(0.5 * (m_total + m_total.T)).min() <= 0.0:
         raise VehicleError("added_mass: M = M_RB + M_A is not positive definite")
     period = float(_finite("control_period", v.control_period, ()))
@@ -226,9 +248,7 @@ def _validate(v: Vehicle) -> None:
             raise VehicleError(f"{where}: f_min must be below f_max, got {f_min} >= {f_max}")
         if float(_finite(f"{where}.time_constant", t.time_constant, ())) < 0.0:
             raise VehicleError(f"{where}.time_constant: must be non-negative")
-    from satsta.thrusters import configuration_matrix  # local: thrusters imports this module
-
-    b = configuration_matrix(v)[actuated]
+    b = configuration_matrix(v.thrusters)[actuated]
     if np.linalg.matrix_rank(b) < int(actuated.sum()):
         missing = [DOF_NAMES[i] for i in np.flatnonzero(actuated)]
         raise VehicleError(
@@ -236,29 +256,7 @@ def _validate(v: Vehicle) -> None:
         )
 
 
-_VEHICLE_KEYS = {
-    "name",
-    "description",
-    "source",
-    "mass",
-    "inertia",
-    "r_g",
-    "r_b",
-    "gravity",
-    "buoyancy",
-    "volume",
-    "density",
-    "added_mass",
-    "linear_damping",
-    "quadratic_damping",
-    "actuated",
-    "control_period",
-    "thruster",
-}
-_THRUSTER_KEYS = {"name", "position", "direction", "f_min", "f_max", "time_constant"}
-
-
-def vehicle_from_dict(data: dict[str, Any], where: str = "vehicle") -> Vehicle:
+def vehicle_from_dict(data: Mapping[str, Any], where: str = "vehicle") -> Vehicle:
     """Build a validated :class:`Vehicle` from a TOML-like mapping.
 
     ``buoyancy`` (N) may be replaced by ``volume`` (m³) and ``density`` (kg/m³).
@@ -266,64 +264,63 @@ def vehicle_from_dict(data: dict[str, Any], where: str = "vehicle") -> Vehicle:
     Raises
     ------
     VehicleError
-        For an unknown or missing key, or an invalid value; the message names
-        ``where`` and the key.
+        For an unknown or missing key, a value of the wrong type, or a
+        physically impossible vehicle; the message names ``where`` and the key.
     """
-    unknown = set(data) - _VEHICLE_KEYS
-    if unknown:
-        raise VehicleError(f"{where}: unknown key(s) {sorted(unknown)}")
-    required = ("mass", "inertia", "added_mass", "linear_damping", "quadratic_damping", "thruster")
-    for key in required:
-        if key not in data:
-            raise VehicleError(f"{where}: missing key '{key}'")
-    gravity = float(data.get("gravity", 9.81))
-    if "buoyancy" in data:
-        if "volume" in data or "density" in data:
-            raise VehicleError(f"{where}: give either 'buoyancy' or 'volume' and 'density'")
-        buoyancy = data["buoyancy"]
-    elif "volume" in data:
-        buoyancy = float(data["volume"]) * float(data.get("density", 1000.0)) * gravity
+    return read_vehicle(Table(data, where, error=VehicleError))
+
+
+def read_vehicle(t: Table, name: str = "vehicle") -> Vehicle:
+    """Build a validated :class:`Vehicle` from a vehicle table (see :func:`vehicle_from_dict`)."""
+    gravity = t.number("gravity", 9.81, nonnegative=True)
+    if t.has("buoyancy"):
+        if t.has("volume") or t.has("density"):
+            raise t.problem("buoyancy", "give either 'buoyancy' or 'volume' and 'density'")
+        buoyancy = t.number("buoyancy")
+    elif t.has("volume"):
+        buoyancy = t.number("volume") * t.number("density", 1000.0, positive=True) * gravity
     else:
-        raise VehicleError(f"{where}: missing key 'buoyancy' (or 'volume' and 'density')")
-    thrusters = []
-    for i, t in enumerate(data["thruster"]):
-        unknown = set(t) - _THRUSTER_KEYS
-        if unknown:
-            raise VehicleError(f"{where}: thruster[{i}]: unknown key(s) {sorted(unknown)}")
-        try:
-            thrusters.append(
-                Thruster(
-                    position=np.array(t["position"], dtype=float),
-                    direction=np.array(t["direction"], dtype=float),
-                    f_min=float(t["f_min"]),
-                    f_max=float(t["f_max"]),
-                    time_constant=float(t.get("time_constant", 0.0)),
-                    name=str(t.get("name", f"T{i + 1}")),
-                )
-            )
-        except KeyError as exc:
-            raise VehicleError(f"{where}: thruster[{i}]: missing key {exc}") from None
+        raise VehicleError(f"{t.source}: missing key 'buoyancy' (or 'volume' and 'density')")
+    actuated = t.get("actuated", [True] * 6)
+    if not (isinstance(actuated, list) and len(actuated) == 6
+            and all(isinstance(a, bool) for a in actuated)):
+        raise t.fail("actuated", "a list of 6 booleans", actuated)
     fields = {
-        "name": str(data.get("name", where)),
-        "description": str(data.get("description", "")),
-        "mass": data["mass"],
-        "inertia": data["inertia"],
-        "r_g": data.get("r_g", [0.0, 0.0, 0.0]),
-        "r_b": data.get("r_b", [0.0, 0.0, 0.0]),
+        "name": t.string("name", name),
+        "description": t.string("description", ""),
+        "mass": t.number("mass", required=True),
+        "inertia": t.array("inertia", (3, 3), required=True),
+        "r_g": t.vector("r_g", 3, [0.0, 0.0, 0.0]),
+        "r_b": t.vector("r_b", 3, [0.0, 0.0, 0.0]),
         "gravity": gravity,
         "buoyancy": buoyancy,
-        "added_mass": data["added_mass"],
-        "linear_damping": data["linear_damping"],
-        "quadratic_damping": data["quadratic_damping"],
-        "actuated": data.get("actuated", [True] * 6),
-        "control_period": data.get("control_period", 0.05),
+        "added_mass": t.vector("added_mass", 6, required=True),
+        "linear_damping": t.vector("linear_damping", 6, required=True),
+        "quadratic_damping": t.vector("quadratic_damping", 6, required=True),
+        "actuated": np.array(actuated, dtype=bool),
+        "control_period": t.number("control_period", 0.05),
     }
+    t.string("source", "")  # where the figures come from: for readers of the file
+    thrusters = tuple(_read_thruster(tt, i) for i, tt in enumerate(t.tables("thruster",
+                                                                           required=True)))
+    t.done()
     try:
-        return Vehicle(thrusters=tuple(thrusters), **_coerce_fields(fields))
+        return Vehicle(thrusters=thrusters, **fields)
     except VehicleError as exc:
-        raise VehicleError(f"{where}: {exc}") from None
-    except (TypeError, ValueError) as exc:
-        raise VehicleError(f"{where}: {exc}") from None
+        raise VehicleError(f"{t.source}: {exc}") from None
+
+
+def _read_thruster(t: Table, i: int) -> Thruster:
+    thruster = Thruster(
+        position=t.vector("position", 3, required=True),
+        direction=t.vector("direction", 3, required=True),
+        f_min=t.number("f_min", required=True),
+        f_max=t.number("f_max", required=True),
+        time_constant=t.number("time_constant", 0.0),
+        name=t.string("name", f"T{i + 1}"),
+    )
+    t.done()
+    return thruster
 
 
 def preset_names() -> list[str]:
@@ -348,9 +345,4 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
             )
     if not path.is_file():
         raise VehicleError(f"{path}: no such vehicle file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise VehicleError(f"{path}: not valid TOML: {exc}") from None
-    data.setdefault("name", path.stem)
-    return vehicle_from_dict(data, where=str(path))
+    return read_vehicle(read_toml(path, VehicleError), name=path.stem)

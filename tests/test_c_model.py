@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from satsta.angles import wrap_angle
+from satsta.conventions import wrap_angle
 from satsta.design import design_gains, load_design
 from satsta.dynamics import (
     body_acceleration,

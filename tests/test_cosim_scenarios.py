@@ -22,7 +22,7 @@ from cosim.cli import main
 from cosim.report import RunResult
 from cosim.runner import run_law, scenario_gains
 from cosim.scenario import Push, Scenario, load_scenario, scenario_names
-from satsta.angles import wrap_angle
+from satsta.conventions import wrap_angle
 from satsta.laws import LAW_NAMES, Controller
 from satsta.metrics import tracking_metrics
 from satsta.plant import Environment, payload_load

@@ -19,13 +19,11 @@ from satsta.dynamics import (
     damping,
     earth_frame_terms,
     eta_dot,
-    mass_matrix,
     restoring,
-    rigid_body_mass,
 )
 from satsta.kinematics import jacobian, jacobian_dot, rotation
 from satsta.reference import rk4_step
-from satsta.vehicle import Vehicle, load_vehicle
+from satsta.vehicle import Vehicle, load_vehicle, rigid_body_mass
 
 SETTINGS = settings(max_examples=60, deadline=None)
 
@@ -77,8 +75,8 @@ def _assert_spd(m: np.ndarray) -> None:
 def test_mass_matrix_symmetric_positive_definite(name: str) -> None:
     v = VEHICLES[name]
     _assert_spd(v.M)
-    _assert_spd(rigid_body_mass(v))
-    np.testing.assert_array_equal(v.M, mass_matrix(v))
+    _assert_spd(v.M_RB)
+    np.testing.assert_array_equal(v.M, v.M_RB + np.diag(v.added_mass))
     np.testing.assert_allclose(v.M_inv @ v.M, np.eye(6), atol=1e-12)
 
 
@@ -92,7 +90,7 @@ def test_general_vehicle_mass_matrix_has_couplings() -> None:
 def test_mass_matrix_structure() -> None:
     v = GENERAL
     m, r = v.mass, v.r_g
-    mrb = rigid_body_mass(v)
+    mrb = rigid_body_mass(v.mass, v.inertia, v.r_g)
     np.testing.assert_array_equal(mrb[:3, :3], m * np.eye(3))
     # M_RB ν = [m (v + ω × r_g); ...]: the top-right block is −m S(r_g).
     omega = np.array([0.3, -0.7, 1.1])
@@ -111,7 +109,7 @@ def test_rigid_body_kinetic_energy_of_point_masses() -> None:
     s = ri - r_g
     i_cg = sum(mk * (sk @ sk * np.eye(3) - np.outer(sk, sk)) for mk, sk in zip(mi, s, strict=True))
     v = LEONARD.replace(mass=m, inertia=i_cg, r_g=r_g, buoyancy=m * LEONARD.gravity)
-    mrb = rigid_body_mass(v)
+    mrb = rigid_body_mass(v.mass, v.inertia, v.r_g)
     _assert_spd(mrb)
     for _ in range(5):
         nu = rng.normal(size=6)

@@ -34,7 +34,7 @@ from estimation.openloop import (
     true_states,
 )
 from estimation.sensors import ImuConfig, ImuSample, SensorConfig, ideal_signals
-from satsta.angles import wrap_angle
+from satsta.conventions import wrap_angle
 from satsta.kinematics import euler_rate_matrix, rotation
 from satsta.trajectory import Segment, Trajectory, nominal_depth_yaw
 

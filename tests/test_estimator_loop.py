@@ -30,7 +30,7 @@ from cosim.scenario import SCENARIO_DIR, ScenarioError, load_scenario, scenario_
 from estimation.ekf import EkfConfig, NavigationEKF
 from estimation.openloop import prescribed_motion
 from estimation.sensors import IdealSignals, SensorConfig, SensorSuite
-from satsta.angles import wrap_angle
+from satsta.conventions import wrap_angle
 from satsta.laws import LAW_NAMES
 from satsta.trajectory import nominal_depth_yaw
 

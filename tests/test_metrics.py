@@ -1,4 +1,4 @@
-"""Tests for satsta.metrics (eqs. (43), (44)) and satsta.angles."""
+"""Tests for satsta.metrics (eqs. (43), (44)) and satsta.conventions.wrap_angle."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from satsta.angles import wrap_angle
+from satsta.conventions import wrap_angle
 from satsta.metrics import int_index, integral_abs, integrate, rmse
 
 finite = st.floats(min_value=-1e3, max_value=1e3, allow_subnormal=False)

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
+from cosim import pid_figures
 from satsta import pid_design as pd
 from satsta.laws import Controller, PidGains
 from satsta.linear import discretize, linearize, operating_point
@@ -349,13 +350,14 @@ def test_the_low_frequency_asymptote_is_not_a_lower_gain_margin(vehicles):
 
 def test_plot_helpers_return_agg_figures(designs, tmp_path):
     d = designs[("leonard", "z", True)]
-    for i, fig in enumerate((pd.bode_figure(d), pd.nyquist_figure(d), pd.step_figure(d))):
+    for i, fig in enumerate((pid_figures.bode_figure(d), pid_figures.nyquist_figure(d),
+                               pid_figures.step_figure(d))):
         assert isinstance(fig, Figure)
         assert fig.axes
         path = tmp_path / f"fig{i}.png"
         fig.savefig(path)
         assert path.stat().st_size > 1000
-    assert len(pd.bode_figure(d).axes) == 2
+    assert len(pid_figures.bode_figure(d).axes) == 2
 
 
 def test_summary_reports_the_numbers(designs):

@@ -31,7 +31,7 @@ from fmpy.validation import validate_fmu
 
 from cosim.fmu_files import fmu_path
 from cosim.fmu_params import vehicle_parameters
-from satsta.angles import wrap_angle
+from satsta.conventions import wrap_angle
 from satsta.kinematics import jacobian
 from satsta.plant import (
     Environment,

@@ -23,7 +23,7 @@ from estimation.sensors import (
     channel_seed,
     ideal_signals,
 )
-from satsta.angles import wrap_angle
+from satsta.conventions import wrap_angle
 
 G = 9.81
 LEVEL_AT_REST = np.array([0.0, 0.0, -G])

@@ -1,4 +1,4 @@
-"""Tests for satsta.thrusters: configuration matrix, allocation with limits, lag."""
+"""Tests for the configuration matrix (satsta.vehicle) and satsta.thrusters: allocation, lag."""
 
 from __future__ import annotations
 
@@ -12,12 +12,11 @@ from hypothesis import strategies as st
 from satsta.thrusters import (
     allocate,
     applied_wrench,
-    configuration_matrix,
     force_limits,
     thruster_rate,
     time_constants,
 )
-from satsta.vehicle import Thruster, Vehicle, load_vehicle
+from satsta.vehicle import Thruster, Vehicle, configuration_matrix, load_vehicle
 
 SETTINGS = settings(max_examples=80, deadline=None)
 
@@ -60,7 +59,7 @@ def _within_limits(v: Vehicle, f: np.ndarray) -> bool:
 
 def test_configuration_matrix_hand_computed() -> None:
     # Leonard's T1 at (−0.25, −0.2, 0) pushing +x: r × d = (0, 0, 0.2), a yaw moment.
-    b = configuration_matrix(LEONARD)
+    b = configuration_matrix(LEONARD.thrusters)
     assert b.shape == (6, 6)
     np.testing.assert_allclose(b[:, 0], [1.0, 0.0, 0.0, 0.0, 0.0, 0.2], atol=1e-15)
     # T4 forward at (0.3, 0, 0) pushing +z (down): r × d = (0, −0.3, 0), nose-down pitch.
@@ -71,7 +70,7 @@ def test_configuration_matrix_hand_computed() -> None:
     #       = (−2.1, 0, 0.7) / 7 = (−0.3, 0, 0.1).
     extra = Thruster(np.array([0.1, -0.2, 0.3]), np.array([2.0, 3.0, 6.0]) / 7.0, -5.0, 5.0)
     v = LEONARD.replace(thrusters=(*LEONARD.thrusters, extra))
-    b7 = configuration_matrix(v)
+    b7 = configuration_matrix(v.thrusters)
     assert b7.shape == (6, 7)
     np.testing.assert_allclose(b7[:, 6], [2 / 7, 3 / 7, 6 / 7, -0.3, 0.0, 0.1], atol=1e-15)
     np.testing.assert_array_equal(v.B, b7)
@@ -80,7 +79,7 @@ def test_configuration_matrix_hand_computed() -> None:
 @pytest.mark.parametrize("name", list(VEHICLES))
 def test_configuration_matrix_columns(name: str) -> None:
     v = VEHICLES[name]
-    b = configuration_matrix(v)
+    b = configuration_matrix(v.thrusters)
     assert b.shape == (6, len(v.thrusters))
     for i, t in enumerate(v.thrusters):
         np.testing.assert_array_equal(b[:3, i], t.direction)

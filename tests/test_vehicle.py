@@ -405,7 +405,7 @@ def test_unknown_key_raises() -> None:
 def test_unknown_thruster_key_raises() -> None:
     data = _preset_dict("leonard")
     data["thruster"][4]["thrust"] = 3.0
-    with pytest.raises(VehicleError, match=r"thruster\[4\].*unknown key.*thrust"):
+    with pytest.raises(VehicleError, match=r"unknown key 'thruster\[4\]\.thrust'"):
         vehicle_from_dict(data)
 
 
@@ -437,7 +437,7 @@ def test_buoyancy_and_volume_both_given_raises() -> None:
 def test_missing_thruster_key_raises(key: str) -> None:
     data = _preset_dict("leonard")
     del data["thruster"][2][key]
-    with pytest.raises(VehicleError, match=rf"thruster\[2\].*missing key.*{key}"):
+    with pytest.raises(VehicleError, match=rf"missing key 'thruster\[2\]\.{key}'"):
         vehicle_from_dict(data)
 
 

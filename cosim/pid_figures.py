@@ -1,0 +1,98 @@
+"""Figures of a PID design: Bode and Nyquist plots of the loop, closed-loop step responses."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import control
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from satsta.linear import check_positive
+from satsta.pid_design import PidDesign
+
+
+def _figure(**kwargs: object) -> Figure:
+    fig = Figure(**kwargs)  # type: ignore[arg-type]
+    FigureCanvasAgg(fig)  # Agg, without touching pyplot's global backend
+    return fig
+
+
+def bode_figure(design: PidDesign) -> Figure:
+    """Bode plot (python-control ``bode_plot``) of the continuous and discrete loops.
+
+    Parameters
+    ----------
+    design : PidDesign
+        The design.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        On an Agg canvas; save it with ``fig.savefig(path)``.
+    """
+    fig = _figure(figsize=(7.0, 6.0))
+    axes = fig.subplots(2, 1, sharex=True).reshape(2, 1)
+    control.bode_plot(
+        [design.continuous.loop, design.discrete.loop],
+        ax=axes,
+        omega_limits=(0.01 * design.bandwidth, math.pi / design.period),
+        display_margins=True,
+        label=["continuous", f"discrete (h = {design.period:g} s)"],
+        title=f"Loop {design.dof_name}: PID x G",
+    )
+    return fig
+
+
+def nyquist_figure(design: PidDesign) -> Figure:
+    """Nyquist plot (python-control ``nyquist_plot``) of the continuous and discrete loops.
+
+    Parameters
+    ----------
+    design : PidDesign
+        The design.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = _figure(figsize=(6.0, 6.0))
+    ax = fig.subplots()
+    with warnings.catch_warnings():
+        # Poles on the imaginary axis (unit circle) make the contour count approximate.
+        warnings.filterwarnings("ignore", message="number of encirclements")
+        control.nyquist_plot(
+            [design.continuous.loop, design.discrete.loop],
+            ax=ax,
+            label=["continuous", "discrete"],
+            title=f"Nyquist {design.dof_name}",
+        )
+    return fig
+
+
+def step_figure(design: PidDesign, t_final: float | None = None) -> Figure:
+    """Reference-step responses of the continuous and discrete closed loops.
+
+    Parameters
+    ----------
+    design : PidDesign
+        The design.
+    t_final : float, optional
+        Duration, s; default 3 settling times of the continuous loop.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if t_final is None:
+        t_final = 3.0 * design.continuous.settling_time
+    t_final = check_positive("t_final", t_final)
+    fig = _figure(figsize=(7.0, 4.0))
+    ax = np.array([[fig.subplots()]])
+    for loop, label in ((design.continuous, "continuous"), (design.discrete, "discrete")):
+        resp = control.step_response(loop.closed_loop, t_final)
+        resp.plot(ax=ax, label=label, title=f"Reference step, {design.dof_name}")
+    ax[0, 0].set_ylabel(f"{design.dof_name} (unit step)")
+    return fig
