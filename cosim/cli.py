@@ -43,7 +43,7 @@ def _mask(text: str) -> np.ndarray:
 
 
 def _cmd_gains_check(args: argparse.Namespace) -> int:
-    from satsta.gains import check_gains
+    from satsta.conditions import check_gains
 
     values = {k: getattr(args, k) for k in ("L", "k1", "k2", "k3", "delta")}
     lengths = {len(v) for v in values.values()} - {1}
@@ -261,6 +261,7 @@ def _cmd_pid_design(args: argparse.Namespace) -> int:
     from cosim.files import write_bytes_atomic
     from cosim.report import png_bytes
     from satsta import pid_design as pd
+    from satsta.loop_analysis import law_loop
 
     vehicle, inputs, _ = _load_design(args.vehicle, args.design)
     channels = {"z": 2, "psi": 5}
@@ -281,9 +282,9 @@ def _cmd_pid_design(args: argparse.Namespace) -> int:
           f" (free pole), controller period {h:g} s\n")
     written = []
     for name, j in channels.items():
-        cont = pd.law_loop(vehicle, gains, j, discrete=False)
-        disc = pd.law_loop(vehicle, gains, j)
-        nodelay = pd.law_loop(vehicle, gains, j, delay=False)
+        cont = law_loop(vehicle, gains, j, discrete=False)
+        disc = law_loop(vehicle, gains, j)
+        nodelay = law_loop(vehicle, gains, j, delay=False)
         print(f"{name}: w_n = {bandwidth[j]:g} rad/s, zeta = {damping[j]:g}")
         print(f"  Kp = {gains.kp[j]:.6g}, Ki = {gains.ki[j]:.6g}, Kd = {gains.kd[j]:.6g}")
         poles = ", ".join(f"{p:.4g}" for p in sorted(cont.poles, key=lambda p: (abs(p), p.imag)))

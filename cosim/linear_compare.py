@@ -42,7 +42,7 @@ Step responses
 first holds its depth and heading (the PID's integral takes up the net
 buoyancy, 9 N for Leonard) and then receives a reference *step* (η̇d = η̈d = 0,
 so the PID's model feed-forward is zero and the loop is the one
-:func:`satsta.pid_design.law_loop` analyses). :func:`linear_step` predicts the
+:func:`satsta.loop_analysis.law_loop` analyses). :func:`linear_step` predicts the
 normalised response with :func:`simulate_sampled_loop`, the decoupled channel
 with its thruster lag sampled exactly as the co-simulation runs it (controller
 every ``period``, command held, plant output on the communication grid).
@@ -87,15 +87,11 @@ from cosim.fmu_files import fmu_path
 from cosim.fmu_params import vehicle_parameters
 from cosim.runner import build_system, scenario_gains
 from cosim.scenario import SCENARIO_DIR, Scenario
+from satsta.channels import ChannelParams, channel_params, channel_tf
 from satsta.conventions import ETA_NAMES, NU_NAMES, TAU_NAMES, dof_index
 from satsta.laws import LAW_NAMES, PidGains
-from satsta.linear import (
-    ChannelParams,
-    channel_params,
-    channel_tf,
-    operating_point,
-)
-from satsta.pid_design import law_loop
+from satsta.linear import operating_point
+from satsta.loop_analysis import law_loop
 from satsta.vehicle import Vehicle, load_vehicle
 
 #: The two channels of the paper's experiments.
@@ -621,7 +617,7 @@ class StepComparison:
     """Linear prediction and co-simulations of one depth (or yaw) step.
 
     ``runs`` maps a label to its :class:`StepRun`; ``linear`` is the prediction
-    and ``law_loop`` the analysis of :func:`satsta.pid_design.law_loop` (discrete,
+    and ``law_loop`` the analysis of :func:`satsta.loop_analysis.law_loop` (discrete,
     without the delay) of the same loop, at the controller's samples.
     """
 
@@ -737,7 +733,7 @@ def predicted_gain(
     """|G(jω) S(ω)|: the disturbance-to-error gain of the law's linear loop.
 
     G is the rigid-body channel (no thruster lag: the disturbance acts on the
-    body); S = 1/(1 + L) with L of :func:`satsta.pid_design.law_loop`
+    body); S = 1/(1 + L) with L of :func:`satsta.loop_analysis.law_loop`
     (``discrete``: sampled with ZOH, evaluated at e^{jωh}; ``delay``: with the
     one-sample delay). ``loop``: that L, if already at hand (``discrete`` and
     ``delay`` are then ignored).

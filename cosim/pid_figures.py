@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from satsta.linear import check_positive
+from satsta.checks import positive
 from satsta.pid_design import PidDesign
 
 
@@ -88,7 +88,7 @@ def step_figure(design: PidDesign, t_final: float | None = None) -> Figure:
     """
     if t_final is None:
         t_final = 3.0 * design.continuous.settling_time
-    t_final = check_positive("t_final", t_final)
+    t_final = positive("t_final", t_final)
     fig = _figure(figsize=(7.0, 4.0))
     ax = np.array([[fig.subplots()]])
     for loop, label in ((design.continuous, "continuous"), (design.discrete, "discrete")):

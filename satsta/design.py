@@ -15,13 +15,13 @@ The inputs, per DOF (TOML files in ``satsta/presets/gains/``, named like the veh
 Procedure:
 
 1. Sat-STA and STA: L = k3 w_max + ẇ_max bounds ρ of eq. (18); K1, K2, δ come
-   from :func:`satsta.gains.design_sta_gains`, so that (29) and Levant's condition
+   from :func:`design_sta_gains`, so that (29) and Levant's condition
    both hold; the STA uses the same K1, K2 (as the paper does).
 2. Adaptive STA: k1 starts at the designed K1 and adapts at ``asta_rate``·K1 per
    second (ω √(ζ/2) with ζ = 2, and η̄ the same rate); ε = 0.1 √L, and β makes
    eq. (41) give the designed K2 at the start; k1_min = K1/10; μ = ``asta_mu``.
 3. PID: pole placement on each decoupled channel of the linearised vehicle
-   (:mod:`satsta.linear`: inertia M̂_jj, hover damping, restoring stiffness and
+   (:mod:`satsta.channels`: inertia M̂_jj, hover damping, restoring stiffness and
    thruster lag) by :func:`satsta.pid_design.pid_gains_for_laws`: the loop
    s a(s) + Kd s² + Kp s + Ki of eq. (42)'s PID (velocity measured, no
    derivative filter) gets the pair s² + 2ζω_n s + ω_n² and a real pole at
@@ -30,14 +30,25 @@ Procedure:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
 
+from satsta.checks import as_float_array, broadcast, nonnegative_array, positive_array
+from satsta.conditions import (
+    GainReport,
+    check_gains,
+    levant_k1sq_bound,
+    min_delta,
+    min_k2,
+    perturbation_bound,
+)
 from satsta.config import ConfigError, read_toml
-from satsta.gains import design_sta_gains, perturbation_bound
 from satsta.laws import AstaGains, PidGains, SatStaGains, StaGains
 from satsta.pid_design import pid_gains_for_laws
 from satsta.vehicle import PRESET_DIR, Vehicle
@@ -93,6 +104,133 @@ def load_design(name_or_path: str | Path) -> DesignInputs:
     t.string("description", "")
     t.done()
     return DesignInputs(margin=margin, **values)
+
+
+@dataclass(frozen=True, eq=False)
+class DesignedGains:
+    """Per-DOF gains from :func:`design_sta_gains`.
+
+    Attributes
+    ----------
+    k1, k2, k3 : ndarray
+        Gains of (11)–(12); the nominal STA (38)–(39) uses the same k1, k2.
+    delta : ndarray
+        Saturation level δ of (13).
+    L : ndarray
+        The perturbation bound the gains were designed for.
+    margin : float
+        The relative margin used.
+    """
+
+    k1: NDArray[np.float64]
+    k2: NDArray[np.float64]
+    k3: NDArray[np.float64]
+    delta: NDArray[np.float64]
+    L: NDArray[np.float64]
+    margin: float
+
+    def check(self, *, include_sta: bool = True) -> GainReport:
+        """Evaluate the gains against (29) (and Levant's conditions), see :func:`check_gains`."""
+        return check_gains(self.L, self.k1, self.k2, self.k3, self.delta, include_sta=include_sta)
+
+
+def _levant_gap_normalised(a: float, margin: float) -> float:
+    b = (1.0 + margin) * (4.0 + 4.5 / a**2 + 0.5 * a**2)
+    return a**2 - 4.0 * (b + 1.0) / (b - 1.0)
+
+
+def _normalised_k1(margin: float) -> float:
+    # Bracket [2, 4/√3], valid for every margin > 0 (see design_sta_gains).
+    return float(brentq(_levant_gap_normalised, 2.0, 4.0 / math.sqrt(3.0), args=(margin,),
+                        xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200))
+
+
+def design_sta_gains(
+    L: ArrayLike, k3: ArrayLike, margin: float = 0.1, *, k1_min: ArrayLike = 0.0
+) -> DesignedGains:
+    """Design per-DOF gains that satisfy both (29) and Levant's STA conditions.
+
+    This is the project's single design procedure, so that Sat-STA (11)–(12) and
+    the nominal STA (38)–(39) share K1 and K2 as the paper does (after (39)).
+
+    Procedure, per DOF, with m = ``margin``:
+
+    1. k1 is the smallest k1 for which k2 = (1 + m)·min_k2(L, k1) also satisfies
+       Levant's k1² ≥ 4L(k2 + L)/(k2 − L) (raised to ``k1_min`` if that is larger);
+    2. k2 = (1 + m)·min_k2(L, k1), which exceeds the (29) bound by the factor 1 + m;
+    3. δ = (1 + m)·min_delta(k1, k2, k3).
+
+    How k1 is found: with k1 = a√L and k2 = bL the problem is scale-free,
+    b = (1 + m)(4 + 9/(2a²) + a²/2) and Levant's condition reads
+    f(a) = a² − 4(b + 1)/(b − 1) ≥ 0. Since b ≥ 7(1 + m) > 7, the term
+    4(b + 1)/(b − 1) lies in (4, 16/3), so f < 0 for a ≤ 2 and f > 0 for
+    a² ≥ 16/3; for a² > 3, b grows with a, so f is strictly increasing. Hence f
+    has exactly one root a*(m) in (2, 4/√3), found once with
+    ``scipy.optimize.brentq``, and {a : f(a) ≥ 0} = [a*, ∞): k1 = a*√L is the
+    minimum, and any larger k1 (e.g. ``k1_min``) still satisfies Levant's
+    condition. k2 > L holds automatically because b > 7. Rounding is handled by
+    stepping k1 up by ulps until the check in :func:`sta_conditions` passes.
+
+    L = 0 (no perturbation): every k1 > 0 satisfies both sets of conditions,
+    so there is no smallest k1; the design then needs ``k1_min > 0`` and uses
+    k1 = k1_min, k2 = (1 + m)·k1²/2. Without it a ValueError is raised.
+
+    Parameters
+    ----------
+    L : float or array
+        Bound on |ρ| = |k3 w + ẇ| of (18) (use :func:`perturbation_bound`),
+        ≥ 0 and finite. It also bounds |ẇ|, so it is valid for Levant's condition.
+    k3 : float or array
+        Leakage gain of (12), > 0.
+    margin : float
+        Relative margin m > 0 added to the strict bounds of (29).
+    k1_min : float or array
+        Lower limit for k1, ≥ 0; required (> 0) for DOFs with L = 0.
+
+    Returns
+    -------
+    DesignedGains
+        Arrays shaped like the broadcast of ``L``, ``k3`` and ``k1_min``.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument: L negative/NaN/inf, k3 ≤ 0, margin ≤ 0 or not
+        finite, k1_min negative, L = 0 with k1_min = 0, mismatched lengths.
+    """
+    La = as_float_array("L", L)
+    nonnegative_array("L", La)
+    k3a = as_float_array("k3", k3)
+    positive_array("k3", k3a)
+    try:
+        m = float(margin)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"margin must be a finite number > 0, got {margin!r}") from exc
+    if not (math.isfinite(m) and m > 0):
+        raise ValueError(f"margin must be a finite number > 0, got {margin!r}")
+    kmin = as_float_array("k1_min", k1_min)
+    nonnegative_array("k1_min", kmin)
+    La, k3a, kmin = broadcast(L=La, k3=k3a, k1_min=kmin)
+
+    no_k1 = (La == 0) & (kmin == 0)
+    if no_k1.any():
+        where = "" if La.ndim == 0 else f" at DOF {int(np.flatnonzero(no_k1)[0])}"
+        raise ValueError(
+            f"L = 0{where}: every k1 > 0 satisfies the conditions, so there is no smallest k1; "
+            "pass k1_min > 0 to choose one"
+        )
+
+    k1 = np.maximum(_normalised_k1(m) * np.sqrt(La), kmin)
+    for _ in range(64):
+        k2 = (1.0 + m) * min_k2(La, k1)
+        short = ~(k1**2 >= levant_k1sq_bound(La, k2))
+        if not short.any():
+            break
+        k1 = np.where(short, np.nextafter(k1, np.inf), k1)
+    else:  # pragma: no cover - the root is accurate to a few ulps
+        raise RuntimeError("design_sta_gains: could not satisfy Levant's condition after rounding")
+    delta = (1.0 + m) * min_delta(k1, k2, k3a)
+    return DesignedGains(k1=k1, k2=k2, k3=k3a, delta=delta, L=La, margin=m)
 
 
 def design_gains(vehicle: Vehicle, inputs: DesignInputs) -> dict[str, Any]:

@@ -21,10 +21,11 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from satsta.checks import FloatOrArray, scalar_or_array
 from satsta.conventions import wrap_angle
 from satsta.dynamics import earth_frame_terms
-from satsta.gains import sat
 from satsta.vehicle import Vehicle
 
 LAW_NAMES = ("sat-sta", "sta", "asta", "pid")
@@ -266,6 +267,32 @@ def _body_velocity(eta: np.ndarray, eta_dot: np.ndarray) -> np.ndarray:
     from satsta.kinematics import jacobian_inv
 
     return jacobian_inv(eta) @ eta_dot
+
+
+def sat(q: ArrayLike, delta: ArrayLike) -> FloatOrArray:
+    """Saturation function sat_δ of eq. (13).
+
+    sat_δ(q) = q for |q| < δ, δ·sgn(q) for |q| ≥ δ. In the control law (11) it is
+    applied to √|σ|, so 0 ≤ sat_δ(|q|^½) ≤ δ, property (14).
+
+    Parameters
+    ----------
+    q : float or array
+        Argument.
+    delta : float or array
+        Saturation level δ > 0 (``np.inf`` gives the identity, i.e. no saturation).
+
+    Returns
+    -------
+    float or ndarray
+        sat_δ(q), broadcast over ``q`` and ``delta``.
+    """
+    d = np.asarray(delta, dtype=float)
+    if np.isnan(d).any() or (d <= 0).any():
+        raise ValueError(f"delta must be > 0, got {delta!r}")
+    # clip is exactly (13): |q| ≥ δ maps to ±δ, including |q| = δ.
+    out = np.clip(np.asarray(q, dtype=float), -d, d)
+    return scalar_or_array(np.asarray(out))
 
 
 def sigma_sign(sigma: np.ndarray) -> np.ndarray:

@@ -43,19 +43,6 @@ diagonal; DOF j is then given the participation-weighted mean
 T_j = Σ_i |B_ji B⁺_ij| T_i / Σ_i |B_ji B⁺_ij| (:func:`dof_time_constants`), an
 approximation. A DOF whose T_j is 0 gets no lag state (τ_j follows τ_cmd,j).
 
-Decoupled channels
-------------------
-Channel j is the j-th diagonal element of the linearisation: inertia M_jj,
-damping (∂(Cν + Dν)/∂ν)_jj, stiffness (∂g/∂η)_jj, lag T_j,
-
-    G_j(s) = 1 / ((M_jj s² + d_j s + k_j)(T_j s + 1)).
-
-Depth: G_z = 1/((m + Z_ẇ) s² + Z_w s) (times the lag), Z_w the *linear* heave
-damping since |w0| = 0. Yaw: G_ψ = 1/((I_z + N_ṙ) s² + N_r s) likewise. At level
-attitude ż = w and ψ̇ = r, so for a diagonal M (both presets: r_g = 0) these
-are exactly the z and ψ channels of the 6-DOF hover model; for x and y the
-channel is the body surge/sway one, which is the earth x/y one at ψ0 = 0.
-
 Discrete time
 -------------
 :func:`discretize` samples a continuous model with a zero-order hold at the
@@ -67,58 +54,19 @@ model is the conservative, honest one for margins.)
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import control
 import numpy as np
 
-from satsta.conventions import ETA_NAMES, NU_NAMES, TAU_NAMES, dof_index
+from satsta.checks import finite, positive
+from satsta.conventions import ETA_NAMES, NU_NAMES, TAU_NAMES
 from satsta.dynamics import coriolis, damping, restoring
 from satsta.kinematics import rotation, skew
 from satsta.thrusters import force_limits, time_constants
 from satsta.vehicle import Vehicle
 
 _E = np.eye(3)
-
-
-def check_positive(name: str, value: float) -> float:
-    """Return ``value`` as a float if it is finite and positive.
-
-    Parameters
-    ----------
-    name : str
-        Argument name, used in the error message.
-    value : float
-        The value to check.
-
-    Returns
-    -------
-    float
-        ``float(value)``.
-
-    Raises
-    ------
-    ValueError
-        If ``value`` is not a finite number > 0; the message names ``name``.
-    """
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a positive number, got {value!r}") from None
-    if not (math.isfinite(out) and out > 0.0):
-        raise ValueError(f"{name}: must be positive and finite, got {value!r}")
-    return out
-
-
-def _finite(name: str, value: float) -> float:
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a finite number, got {value!r}") from None
-    if not math.isfinite(out):
-        raise ValueError(f"{name}: must be finite, got {value!r}")
-    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -176,8 +124,8 @@ def operating_point(
         cannot supply the trim wrench; the message names the argument or the
         thruster.
     """
-    eta = np.array([0.0, 0.0, _finite("depth", depth), 0.0, 0.0, _finite("heading", heading)])
-    nu = np.array([_finite("surge_speed", surge_speed), 0.0, 0.0, 0.0, 0.0, 0.0])
+    eta = np.array([0.0, 0.0, finite("depth", depth), 0.0, 0.0, finite("heading", heading)])
+    nu = np.array([finite("surge_speed", surge_speed), 0.0, 0.0, 0.0, 0.0, 0.0])
     tau = coriolis(vehicle, nu) @ nu + damping(vehicle, nu) @ nu + restoring(vehicle, eta)
     thrust = vehicle.B_pinv @ tau
     if check_limits:
@@ -378,147 +326,6 @@ def linearize(
     )
 
 
-@dataclass(frozen=True)
-class ChannelParams:
-    """One decoupled DOF: (inertia s² + damping s + stiffness)(time_constant s + 1).
-
-    Attributes
-    ----------
-    dof : int
-        Index into η (0..5).
-    inertia : float
-        M_jj, kg or kg m².
-    damping : float
-        Linearised damping d_j, N s/m or N m s/rad.
-    stiffness : float
-        Restoring stiffness k_j, N/m or N m/rad (non-zero for roll and pitch).
-    time_constant : float
-        Thruster lag T_j of the DOF, s.
-    """
-
-    dof: int
-    inertia: float
-    damping: float
-    stiffness: float
-    time_constant: float
-
-    def denominator(self, thruster_lag: bool = False) -> np.ndarray:
-        """Coefficients (highest power first) of the channel's denominator.
-
-        Parameters
-        ----------
-        thruster_lag : bool
-            Include the factor (T_j s + 1) when T_j > 0.
-
-        Returns
-        -------
-        ndarray
-        """
-        den = np.array([self.inertia, self.damping, self.stiffness])
-        if thruster_lag and self.time_constant > 0.0:
-            den = np.polymul(den, [self.time_constant, 1.0])
-        return den
-
-
-def channel_params(vehicle: Vehicle, dof: int | str, surge_speed: float = 0.0) -> ChannelParams:
-    """The diagonal of the linearisation for one DOF (at ψ0 = 0, z0 = 0).
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The vehicle.
-    dof : int or str
-        0..5 or a name (``"z"``, ``"psi"``, ``"yaw"``, ...).
-    surge_speed : float
-        u0 of the operating point, m/s.
-
-    Returns
-    -------
-    ChannelParams
-
-    Raises
-    ------
-    ValueError
-        For an unknown DOF or a non-finite speed.
-    """
-    j = dof_index(dof)
-    op = operating_point(vehicle, surge_speed=surge_speed, check_limits=False)
-    d_lin = vehicle.linear_damping + 2.0 * vehicle.quadratic_damping * np.abs(op.nu)
-    d_full = coriolis_jacobian(vehicle.M, op.nu) + np.diag(d_lin)
-    return ChannelParams(
-        dof=j,
-        inertia=float(vehicle.M[j, j]),
-        damping=float(d_full[j, j]),
-        stiffness=float(restoring_jacobian(vehicle)[j, j]),
-        time_constant=float(dof_time_constants(vehicle)[j]),
-    )
-
-
-def channel_tf(
-    vehicle: Vehicle, dof: int | str, thruster_lag: bool = False, surge_speed: float = 0.0
-) -> control.TransferFunction:
-    """G_j(s) = 1/((M_jj s² + d_j s + k_j)(T_j s + 1)) from τ_j to η_j.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The vehicle.
-    dof : int or str
-        The DOF.
-    thruster_lag : bool
-        Include the lag factor.
-    surge_speed : float
-        u0 of the operating point, m/s.
-
-    Returns
-    -------
-    control.TransferFunction
-    """
-    p = channel_params(vehicle, dof, surge_speed)
-    name = ETA_NAMES[p.dof]
-    return control.tf(
-        [1.0],
-        p.denominator(thruster_lag),
-        inputs=f"{TAU_NAMES[p.dof]}_cmd",
-        outputs=name,
-        name=f"G_{name}",
-    )
-
-
-def depth_channel(vehicle: Vehicle, thruster_lag: bool = False) -> control.TransferFunction:
-    """G_z(s) = 1/((m + Z_ẇ) s² + Z_w s), times 1/(T s + 1) with the lag.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The vehicle.
-    thruster_lag : bool
-        Include the lag factor.
-
-    Returns
-    -------
-    control.TransferFunction
-    """
-    return channel_tf(vehicle, 2, thruster_lag)
-
-
-def yaw_channel(vehicle: Vehicle, thruster_lag: bool = False) -> control.TransferFunction:
-    """G_ψ(s) = 1/((I_z + N_ṙ) s² + N_r s), times 1/(T s + 1) with the lag.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The vehicle.
-    thruster_lag : bool
-        Include the lag factor.
-
-    Returns
-    -------
-    control.TransferFunction
-    """
-    return channel_tf(vehicle, 5, thruster_lag)
-
-
 def discretize(
     sys: control.StateSpace | control.TransferFunction, period: float, delay: bool = True
 ) -> control.StateSpace | control.TransferFunction:
@@ -544,7 +351,7 @@ def discretize(
     ValueError
         If ``period`` is not positive and finite, or ``sys`` is not continuous.
     """
-    h = check_positive("period", period)
+    h = positive("period", period)
     if not control.isctime(sys, strict=True):
         raise ValueError("sys: must be a continuous-time system")
     sysd = control.c2d(sys, h, method="zoh")

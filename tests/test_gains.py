@@ -1,4 +1,4 @@
-"""Tests for satsta.gains: conditions (29) and Levant's, design procedure, loop (18)."""
+"""Gain conditions (29) and Levant's (satsta.conditions), the STA gain design, the loop (18)."""
 
 from __future__ import annotations
 
@@ -9,20 +9,19 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from satsta.gains import (
+from satsta.conditions import (
     Condition,
     check_gains,
-    design_sta_gains,
     format_table,
     min_delta,
     min_k2,
     perturbation_bound,
-    sat,
     sat_sta_conditions,
-    simulate_scalar_loop,
-    simulate_scalar_sta,
     sta_conditions,
 )
+from satsta.design import design_sta_gains
+from satsta.laws import sat
+from satsta.scalar_loop import simulate_scalar_loop, simulate_scalar_sta
 
 K3 = 2.0
 

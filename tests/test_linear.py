@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from satsta import linear
+from satsta import channels, linear
 from satsta.dynamics import body_acceleration
 from satsta.kinematics import jacobian
 from satsta.plant import plant_derivative
@@ -50,7 +50,7 @@ def test_depth_channel_is_the_analytic_transfer_function(vehicle, thruster_lag):
     lag = _lag(vehicle) if thruster_lag else 0.0
     expected = _analytic(m, z_w, lag, OMEGAS)
 
-    g = linear.depth_channel(vehicle, thruster_lag)
+    g = channels.depth_channel(vehicle, thruster_lag)
     den = np.array([m, z_w, 0.0])
     if thruster_lag:
         den = np.polymul(den, [lag, 1.0])
@@ -74,7 +74,7 @@ def test_yaw_channel_is_the_analytic_transfer_function(vehicle, thruster_lag):
     sub = full[5, 5]
     np.testing.assert_allclose(_response(sub, OMEGAS), expected, rtol=1e-9)
     np.testing.assert_allclose(
-        _response(linear.yaw_channel(vehicle, thruster_lag), OMEGAS), expected, rtol=1e-12
+        _response(channels.yaw_channel(vehicle, thruster_lag), OMEGAS), expected, rtol=1e-12
     )
 
 
@@ -152,7 +152,7 @@ def test_surge_damping_at_forward_speed_includes_twice_the_quadratic_term(vehicl
     sys = linear.linearize(vehicle, surge_speed=u0)
     # Both presets have a diagonal M, so the (u, u) entry of A is -X_u,eff / (m + X_udot).
     assert -vehicle.M[0, 0] * sys.A[6, 6] == pytest.approx(expected, rel=1e-12)
-    assert linear.channel_params(vehicle, "x", surge_speed=u0).damping == pytest.approx(
+    assert channels.channel_params(vehicle, "x", surge_speed=u0).damping == pytest.approx(
         expected, rel=1e-12
     )
     assert -vehicle.M[0, 0] * linear.linearize(vehicle).A[6, 6] == pytest.approx(d_l, rel=1e-12)
@@ -188,7 +188,7 @@ def test_per_dof_time_constants_are_participation_weighted():
 
 def test_discretize_is_zoh_plus_one_sample_of_delay(vehicle):
     h = vehicle.control_period
-    g = linear.depth_channel(vehicle, thruster_lag=True)
+    g = channels.depth_channel(vehicle, thruster_lag=True)
     gd = linear.discretize(g, h)
     zoh = control.c2d(g, h, method="zoh")
     assert gd.dt == h
@@ -213,13 +213,13 @@ def test_discretize_is_zoh_plus_one_sample_of_delay(vehicle):
 
 @pytest.mark.parametrize("period", [0.0, -0.05, float("nan"), float("inf")])
 def test_discretize_rejects_a_bad_period(period):
-    g = linear.depth_channel(load_vehicle("leonard"))
+    g = channels.depth_channel(load_vehicle("leonard"))
     with pytest.raises(ValueError, match="period"):
         linear.discretize(g, period)
 
 
 def test_discretize_rejects_a_discrete_system():
-    g = linear.depth_channel(load_vehicle("leonard"))
+    g = channels.depth_channel(load_vehicle("leonard"))
     with pytest.raises(ValueError, match="continuous"):
         linear.discretize(control.c2d(g, 0.05), 0.05)
 
@@ -227,7 +227,7 @@ def test_discretize_rejects_a_discrete_system():
 @pytest.mark.parametrize("dof", ["phi", "theta"])
 def test_roll_and_pitch_channels_have_the_restoring_stiffness(dof):
     leonard = load_vehicle("leonard")
-    p = linear.channel_params(leonard, dof)
+    p = channels.channel_params(leonard, dof)
     # r_g = 0, r_b = [0, 0, z_b]: stiffness -B z_b (z down, CB above: z_b < 0).
     assert p.stiffness == pytest.approx(-leonard.buoyancy * leonard.r_b[2], rel=1e-12)
     assert p.stiffness > 0.0
@@ -235,4 +235,4 @@ def test_roll_and_pitch_channels_have_the_restoring_stiffness(dof):
 
 def test_unknown_dof_is_an_error():
     with pytest.raises(ValueError, match="DOF"):
-        linear.channel_params(load_vehicle("leonard"), "depth")
+        channels.channel_params(load_vehicle("leonard"), "depth")

@@ -28,9 +28,11 @@ from cosim import linear_compare as lc
 from cosim.cli import main
 from cosim.runner import scenario_gains
 from cosim.scenario import load_scenario
-from satsta import linear
+from satsta import channels, linear
 from satsta.design import load_design
-from satsta.pid_design import desired_poles, law_loop, pid_gains_for_laws
+from satsta.loop_analysis import law_loop
+from satsta.pid_design import pid_gains_for_laws
+from satsta.pid_placement import desired_poles
 from satsta.vehicle import load_vehicle
 
 DEPTH, HEADING = 0.5, 0.3
@@ -61,7 +63,7 @@ def test_fmu_linearisation_matches_the_analytic_one(leonard, thruster_lag):
     assert fmu.nstates == ana.nstates == (18 if thruster_lag else 12)
     assert list(fmu.state_labels) == list(ana.state_labels)
     for dof in ("z", "psi", "phi", "theta"):
-        ours, theirs = lc.model_channel(fmu, dof), linear.channel_params(leonard, dof)
+        ours, theirs = lc.model_channel(fmu, dof), channels.channel_params(leonard, dof)
         # The analytic channel is the diagonal of the analytic model (both presets: diagonal M).
         assert lc.model_channel(ana, dof).inertia == pytest.approx(theirs.inertia, rel=1e-12)
         for field in ("inertia", "damping", "stiffness", "time_constant"):
@@ -213,7 +215,7 @@ def test_sampled_loop_simulation_is_the_law_loop_at_the_samples(leonard, designe
     h = leonard.control_period
     t = np.arange(0, 301) * 0.01
     for delay in (False, True):
-        y = lc.simulate_sampled_loop(linear.channel_params(leonard, "z"), designed_pid, t, h,
+        y = lc.simulate_sampled_loop(channels.channel_params(leonard, "z"), designed_pid, t, h,
                                      reference=lambda _t: 1.0, delay=delay)
         closed = law_loop(leonard, designed_pid, "z", delay=delay).closed_loop
         samples = np.arange(0, 301, 5)

@@ -18,6 +18,8 @@ from cosim import pid_figures
 from satsta import pid_design as pd
 from satsta.laws import Controller, PidGains
 from satsta.linear import discretize, linearize, operating_point
+from satsta.loop_analysis import law_loop
+from satsta.pid_placement import desired_poles, place_filtered_pid, place_law_pid
 from satsta.reference import simulate_reference
 from satsta.thrusters import time_constants
 from satsta.trajectory import Trajectory
@@ -215,7 +217,7 @@ def test_bad_inputs_name_the_argument(vehicles, bad):
     with pytest.raises(ValueError, match="damping"):
         pd.pid_gains_for_laws(v, 1.0, [0.9, 0.9, bad, 0.9, 0.9, 0.9])
     with pytest.raises(ValueError, match="period"):
-        pd.law_loop(v, pd.pid_gains_for_laws(v, 1.0, 0.9), "z", period=bad)
+        law_loop(v, pd.pid_gains_for_laws(v, 1.0, 0.9), "z", period=bad)
 
 
 def _law_char(vehicle, j, gains, lag):
@@ -238,7 +240,7 @@ def test_gains_for_the_laws_place_the_poles_of_the_unfiltered_loop(vehicles, nam
     assert isinstance(gains, PidGains)
     for arr in (gains.kp, gains.ki, gains.kd):
         assert arr.shape == (6,) and np.all(arr > 0.0)
-    wanted = pd.desired_poles(W_N, ZETA, (2.0,))
+    wanted = desired_poles(W_N, ZETA, (2.0,))
     for j in range(6):
         roots = np.roots(_law_char(v, j, gains, lag))
         assert roots.size == (4 if lag else 3)
@@ -251,12 +253,12 @@ def test_gains_for_the_laws_place_the_poles_of_the_unfiltered_loop(vehicles, nam
 
 @pytest.mark.parametrize("lag", [True, False])
 def test_the_filtered_design_tends_to_the_law_design_as_the_filter_pole_goes_away(vehicles, lag):
-    from satsta.linear import channel_params
+    from satsta.channels import channel_params
 
     for dof in CHANNELS.values():
         ch = channel_params(vehicles["leonard"], dof)
-        law = pd.place_law_pid(ch, W_N, ZETA, 2.0, lag)
-        filtered = pd.place_filtered_pid(ch, W_N, ZETA, (2.0, 1e5), lag)
+        law = place_law_pid(ch, W_N, ZETA, 2.0, lag)
+        filtered = place_filtered_pid(ch, W_N, ZETA, (2.0, 1e5), lag)
         assert filtered.tf < 1e-4
         for k in ("kp", "ki", "kd"):
             assert getattr(filtered, k) == pytest.approx(getattr(law, k), rel=1e-3)
@@ -286,7 +288,7 @@ def test_law_loop_is_what_the_controller_does(vehicles):
     """law_loop's sampled closed loop equals satsta's Controller on the sampled linear plant."""
     v = vehicles["leonard"]
     gains = pd.pid_gains_for_laws(v, W_N, ZETA)
-    analysis = pd.law_loop(v, gains, "z", delay=False)
+    analysis = law_loop(v, gains, "z", delay=False)
     step = 0.1
     eta_d = np.array([0.0, 0.0, 2.0 + step, 0.0, 0.0, 0.0])
     eta = _law_on_linear_plant(v, gains, eta_d, 2.0, 10.0, trimmed=True)
@@ -325,9 +327,9 @@ def test_law_loop_margins_shrink_with_sampling_and_delay(vehicles):
     v = vehicles["leonard"]
     gains = pd.pid_gains_for_laws(v, W_N, ZETA)
     for dof in CHANNELS:
-        cont = pd.law_loop(v, gains, dof, discrete=False)
-        zoh = pd.law_loop(v, gains, dof, delay=False)
-        delayed = pd.law_loop(v, gains, dof)
+        cont = law_loop(v, gains, dof, discrete=False)
+        zoh = law_loop(v, gains, dof, delay=False)
+        delayed = law_loop(v, gains, dof)
         assert cont.phase_margin > zoh.phase_margin > delayed.phase_margin > 0.0
         assert cont.upper_gain_margin > zoh.upper_gain_margin > delayed.upper_gain_margin > 1.0
         assert delayed.stable and cont.stable
@@ -340,7 +342,7 @@ def test_the_low_frequency_asymptote_is_not_a_lower_gain_margin(vehicles):
     (about -110 dB at a vanishing frequency); the depth loop has no real one.
     """
     v = vehicles["bluerov2_heavy"]
-    a = pd.law_loop(v, pd.pid_gains_for_laws(v, W_N, ZETA), "z", delay=False)
+    a = law_loop(v, pd.pid_gains_for_laws(v, W_N, ZETA), "z", delay=False)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="stability_margins: Falling back")
         gms, *_ = control.stability_margins(a.loop, returnall=True)
