@@ -131,37 +131,3 @@ def channel_tf(
         outputs=name,
         name=f"G_{name}",
     )
-
-
-def depth_channel(vehicle: Vehicle, thruster_lag: bool = False) -> control.TransferFunction:
-    """G_z(s) = 1/((m + Z_ẇ) s² + Z_w s), times 1/(T s + 1) with the lag.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The vehicle.
-    thruster_lag : bool
-        Include the lag factor.
-
-    Returns
-    -------
-    control.TransferFunction
-    """
-    return channel_tf(vehicle, 2, thruster_lag)
-
-
-def yaw_channel(vehicle: Vehicle, thruster_lag: bool = False) -> control.TransferFunction:
-    """G_ψ(s) = 1/((I_z + N_ṙ) s² + N_r s), times 1/(T s + 1) with the lag.
-
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The vehicle.
-    thruster_lag : bool
-        Include the lag factor.
-
-    Returns
-    -------
-    control.TransferFunction
-    """
-    return channel_tf(vehicle, 5, thruster_lag)

@@ -99,6 +99,22 @@ def nonnegative_array(name: str, a: NDArray[np.float64]) -> None:
         raise ValueError(f"{name} must be >= 0, got {_first_bad(a, bad)}")
 
 
+def per_dof_arrays(
+    *named: tuple[str, ArrayLike, bool],
+) -> list[NDArray[np.float64]]:
+    """Per-DOF arguments as float arrays broadcast together, each checked in turn.
+
+    Each argument is ``(name, value, zero_allowed)``: the value must be > 0, or
+    ≥ 0 when ``zero_allowed``.
+    """
+    arrays = {}
+    for name, value, zero_allowed in named:
+        a = as_float_array(name, value)
+        (nonnegative_array if zero_allowed else positive_array)(name, a)
+        arrays[name] = a
+    return broadcast(**arrays)
+
+
 def broadcast(**arrays: NDArray[np.float64]) -> list[NDArray[np.float64]]:
     """The arrays broadcast together, as writable float copies; a mismatch names them."""
     try:

@@ -41,14 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from satsta.checks import (
-    FloatOrArray,
-    as_float_array,
-    broadcast,
-    nonnegative_array,
-    positive_array,
-    scalar_or_array,
-)
+from satsta.checks import FloatOrArray, per_dof_arrays, scalar_or_array
 
 __all__ = [
     "Condition",
@@ -108,11 +101,7 @@ def min_k2(L: ArrayLike, k1: ArrayLike) -> FloatOrArray:
     float or ndarray
         The bound, per DOF.
     """
-    La = as_float_array("L", L)
-    k1a = as_float_array("k1", k1)
-    nonnegative_array("L", La)
-    positive_array("k1", k1a)
-    La, k1a = broadcast(L=La, k1=k1a)
+    La, k1a = per_dof_arrays(("L", L, True), ("k1", k1, False))
     return scalar_or_array(_min_k2_raw(La, k1a))
 
 
@@ -133,12 +122,7 @@ def min_delta(k1: ArrayLike, k2: ArrayLike, k3: ArrayLike) -> FloatOrArray:
     float or ndarray
         The bound, per DOF.
     """
-    k1a = as_float_array("k1", k1)
-    k2a = as_float_array("k2", k2)
-    k3a = as_float_array("k3", k3)
-    for name, a in (("k1", k1a), ("k2", k2a), ("k3", k3a)):
-        positive_array(name, a)
-    k1a, k2a, k3a = broadcast(k1=k1a, k2=k2a, k3=k3a)
+    k1a, k2a, k3a = per_dof_arrays(("k1", k1, False), ("k2", k2, False), ("k3", k3, False))
     return scalar_or_array(_min_delta_raw(k1a, k2a, k3a))
 
 
@@ -159,12 +143,9 @@ def perturbation_bound(w_max: ArrayLike, w_dot_max: ArrayLike, k3: ArrayLike) ->
     float or ndarray
         L, per DOF.
     """
-    wa = as_float_array("w_max", w_max)
-    wda = as_float_array("w_dot_max", w_dot_max)
-    k3a = as_float_array("k3", k3)
-    for name, a in (("w_max", wa), ("w_dot_max", wda), ("k3", k3a)):
-        nonnegative_array(name, a)
-    wa, wda, k3a = broadcast(w_max=wa, w_dot_max=wda, k3=k3a)
+    wa, wda, k3a = per_dof_arrays(
+        ("w_max", w_max, True), ("w_dot_max", w_dot_max, True), ("k3", k3, True)
+    )
     return scalar_or_array(k3a * wa + wda)
 
 
@@ -225,30 +206,6 @@ def _rows(
     ]
 
 
-def _validate_sat_sta(
-    L: ArrayLike, k1: ArrayLike, k2: ArrayLike, k3: ArrayLike, delta: ArrayLike
-) -> list[NDArray[np.float64]]:
-    La = as_float_array("L", L)
-    nonnegative_array("L", La)
-    arrays = {"k1": k1, "k2": k2, "k3": k3, "delta": delta}
-    converted = {}
-    for name, x in arrays.items():
-        a = as_float_array(name, x)
-        positive_array(name, a)
-        converted[name] = a
-    return broadcast(L=La, **converted)
-
-
-def _validate_sta(L: ArrayLike, k1: ArrayLike, k2: ArrayLike) -> list[NDArray[np.float64]]:
-    La = as_float_array("L", L)
-    nonnegative_array("L", La)
-    k1a = as_float_array("k1", k1)
-    k2a = as_float_array("k2", k2)
-    positive_array("k1", k1a)
-    positive_array("k2", k2a)
-    return broadcast(L=La, k1=k1a, k2=k2a)
-
-
 def _group_by_dof(groups: list[list[Condition]]) -> list[Condition]:
     # One block per DOF reads better in a table than one block per condition.
     return [c for row in zip(*groups, strict=True) for c in row]
@@ -283,7 +240,10 @@ def sat_sta_conditions(
         and k3), or per-DOF arrays of different lengths. The message names the
         argument.
     """
-    La, k1a, k2a, k3a, da = _validate_sat_sta(L, k1, k2, k3, delta)
+    La, k1a, k2a, k3a, da = per_dof_arrays(
+        ("L", L, True), ("k1", k1, False), ("k2", k2, False), ("k3", k3, False),
+        ("delta", delta, False),
+    )
     zero = np.zeros_like(La)
     return _group_by_dof([
         _rows("k1 > 0", EQ_29, k1a, zero),
@@ -317,7 +277,7 @@ def sta_conditions(L: ArrayLike, k1: ArrayLike, k2: ArrayLike) -> list[Condition
     ValueError
         For NaN/inf, L < 0, a non-positive gain, or mismatched per-DOF lengths.
     """
-    La, k1a, k2a = _validate_sta(L, k1, k2)
+    La, k1a, k2a = per_dof_arrays(("L", L, True), ("k1", k1, False), ("k2", k2, False))
     return _group_by_dof([
         _rows("k2 > L", EQ_LEVANT, k2a, La),
         _rows("k1² ≥ 4L(k2+L)/(k2−L)", EQ_LEVANT, k1a**2, levant_k1sq_bound(La, k2a),

@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
-from satsta.checks import as_float_array, broadcast, nonnegative_array, positive_array
+from satsta.checks import per_dof_arrays, positive
 from satsta.conditions import (
     GainReport,
     check_gains,
@@ -198,19 +198,8 @@ def design_sta_gains(
         Naming the argument: L negative/NaN/inf, k3 ≤ 0, margin ≤ 0 or not
         finite, k1_min negative, L = 0 with k1_min = 0, mismatched lengths.
     """
-    La = as_float_array("L", L)
-    nonnegative_array("L", La)
-    k3a = as_float_array("k3", k3)
-    positive_array("k3", k3a)
-    try:
-        m = float(margin)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"margin must be a finite number > 0, got {margin!r}") from exc
-    if not (math.isfinite(m) and m > 0):
-        raise ValueError(f"margin must be a finite number > 0, got {margin!r}")
-    kmin = as_float_array("k1_min", k1_min)
-    nonnegative_array("k1_min", kmin)
-    La, k3a, kmin = broadcast(L=La, k3=k3a, k1_min=kmin)
+    La, k3a, kmin = per_dof_arrays(("L", L, True), ("k3", k3, False), ("k1_min", k1_min, True))
+    m = positive("margin", margin)
 
     no_k1 = (La == 0) & (kmin == 0)
     if no_k1.any():

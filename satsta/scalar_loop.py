@@ -160,24 +160,7 @@ def simulate_scalar_sta(
     """Integrate the nominal STA loop: (18) with k3 = 0 and no saturation ((38)–(39)).
 
     ṡ1 = −k1·|s1|^½·sgn(s1) + s2,  ṡ2 = −k2·sgn(s1) + ρ(t), where now ρ = ẇ.
-    Same fixed-step explicit Euler scheme as :func:`simulate_scalar_loop`.
-
-    Parameters
-    ----------
-    k1, k2 : float
-        STA gains, > 0.
-    rho : callable t -> float, float or None
-        ρ(t) = ẇ(t).
-    s0 : sequence of 2 floats
-        Initial state [s1(0), s2(0)].
-    t_final : float
-        End time, > 0.
-    dt : float
-        Step, 0 < dt ≤ t_final.
-
-    Returns
-    -------
-    ScalarLoopResult
+    Same scheme and arguments as :func:`simulate_scalar_loop`, without k3 and δ.
     """
     return _integrate(
         positive("k1", k1), positive("k2", k2), 0.0, math.inf, rho, s0, t_final, dt

@@ -50,7 +50,7 @@ def test_depth_channel_is_the_analytic_transfer_function(vehicle, thruster_lag):
     lag = _lag(vehicle) if thruster_lag else 0.0
     expected = _analytic(m, z_w, lag, OMEGAS)
 
-    g = channels.depth_channel(vehicle, thruster_lag)
+    g = channels.channel_tf(vehicle, "z", thruster_lag=thruster_lag)
     den = np.array([m, z_w, 0.0])
     if thruster_lag:
         den = np.polymul(den, [lag, 1.0])
@@ -74,7 +74,9 @@ def test_yaw_channel_is_the_analytic_transfer_function(vehicle, thruster_lag):
     sub = full[5, 5]
     np.testing.assert_allclose(_response(sub, OMEGAS), expected, rtol=1e-9)
     np.testing.assert_allclose(
-        _response(channels.yaw_channel(vehicle, thruster_lag), OMEGAS), expected, rtol=1e-12
+        _response(channels.channel_tf(vehicle, "psi", thruster_lag=thruster_lag), OMEGAS),
+        expected,
+        rtol=1e-12,
     )
 
 
@@ -188,7 +190,7 @@ def test_per_dof_time_constants_are_participation_weighted():
 
 def test_discretize_is_zoh_plus_one_sample_of_delay(vehicle):
     h = vehicle.control_period
-    g = channels.depth_channel(vehicle, thruster_lag=True)
+    g = channels.channel_tf(vehicle, "z", thruster_lag=True)
     gd = linear.discretize(g, h)
     zoh = control.c2d(g, h, method="zoh")
     assert gd.dt == h
@@ -213,13 +215,13 @@ def test_discretize_is_zoh_plus_one_sample_of_delay(vehicle):
 
 @pytest.mark.parametrize("period", [0.0, -0.05, float("nan"), float("inf")])
 def test_discretize_rejects_a_bad_period(period):
-    g = channels.depth_channel(load_vehicle("leonard"))
+    g = channels.channel_tf(load_vehicle("leonard"), "z")
     with pytest.raises(ValueError, match="period"):
         linear.discretize(g, period)
 
 
 def test_discretize_rejects_a_discrete_system():
-    g = channels.depth_channel(load_vehicle("leonard"))
+    g = channels.channel_tf(load_vehicle("leonard"), "z")
     with pytest.raises(ValueError, match="continuous"):
         linear.discretize(control.c2d(g, 0.05), 0.05)
 
