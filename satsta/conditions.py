@@ -7,13 +7,13 @@ Sources
 -------
 * Sat-STA conditions, eq. (29) of the paper (Guerrero et al.), taken from
   Golkani, Koch, Reichhartinger, Horn (2018). Errata: the ε printed in (29) is
-  the saturation level δ of (13) (NOTES.md §1)::
+  the saturation level δ of (13) (docs/errata.md, eq. (29))::
 
       k1 > 0,  k3 > 0,
       k2 > 4L + 9L²/(2k1²) + k1²/2,
       δ  > k2/k3² + 2k2/(6k2 + k1²).
 
-* Nominal STA sufficient conditions (Levant 1993; NOTES.md §2)::
+* Nominal STA sufficient conditions (Levant 1993; docs/references.md)::
 
       k2 > L,  k1² ≥ 4L(k2 + L)/(k2 − L).
 
@@ -256,7 +256,7 @@ def sat_sta_conditions(
 def sta_conditions(L: ArrayLike, k1: ArrayLike, k2: ArrayLike) -> list[Condition]:
     """Evaluate Levant's (1993) sufficient conditions for the nominal STA (38)–(39).
 
-    ``k2 > L`` and ``k1² ≥ 4L(k2 + L)/(k2 − L)`` (NOTES.md §2), with L the bound
+    ``k2 > L`` and ``k1² ≥ 4L(k2 + L)/(k2 − L)`` (docs/references.md), with L the bound
     on |ẇ| (ρ of (18) with k3 = 0). When k2 ≤ L the second bound is reported as
     ``inf`` (no k1 satisfies it) rather than the formula's meaningless value.
 

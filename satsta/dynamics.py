@@ -2,7 +2,7 @@
 
 Body frame, eq. (1):  M ν̇ + C(ν)ν + D(ν)ν + g(η) = τ + w
 Earth frame, eq. (3): M_η η̈ + C_η η̇ + D_η η̇ + g_η = J⁻ᵀ τ + J⁻ᵀ w
-Control-affine form, eq. (7): η̈ = F̂ + Ĝ τ + d, where (errata, NOTES.md §1) Ĝ maps
+Control-affine form, eq. (7): η̈ = F̂ + Ĝ τ + d, where (docs/errata.md, eq. (7)) Ĝ maps
 the body-frame wrench τ to η̈.
 
 All functions are pure; they take a :class:`~satsta.vehicle.Vehicle`.
@@ -147,7 +147,7 @@ def earth_frame_terms(v: Vehicle, eta: np.ndarray, nu: np.ndarray) -> EarthFrame
 def control_affine(v: Vehicle, eta: np.ndarray, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """F̂(z) and Ĝ(z) of eq. (7), with η̈ = F̂ + Ĝ τ + d.
 
-    Following the errata (NOTES.md §1), Ĝ = M̂_η⁻¹ J⁻ᵀ maps the body-frame wrench τ.
+    Following docs/errata.md, eq. (7), Ĝ = M̂_η⁻¹ J⁻ᵀ maps the body-frame wrench τ.
     """
     t = earth_frame_terms(v, eta, nu)
     eta_d = t.J @ nu

@@ -70,7 +70,7 @@ class StaGains:
 
 @dataclass(frozen=True, eq=False)
 class AstaGains:
-    """Gains of the adaptive STA, eqs. (40)-(41) read as NOTES.md §2 says.
+    """Gains of the adaptive STA, eqs. (40)-(41) as docs/errata.md, eq. (40) reads them.
 
     k̇1 = ω √(ζ/2) sgn(|σ| − μ) while k1 > k1_min, else k̇1 = η̄;
     k2 = 2 ε k1 + β + 4 ε². ``k1_init`` is k1 at t = 0.
@@ -325,7 +325,7 @@ def _sta(g: StaGains, s: LawState, sigma: np.ndarray, h: float, mask: np.ndarray
 
 
 def _asta(g: AstaGains, s: LawState, sigma: np.ndarray, h: float, mask: np.ndarray) -> np.ndarray:
-    """u of eq. (38) with the adaptive gains of eqs. (40)-(41) (NOTES.md §2)."""
+    """u of eq. (38) with the adaptive gains of eqs. (40)-(41) (docs/errata.md, eq. (40))."""
     sgn = sigma_sign(sigma)
     k1 = s.k1
     k2 = 2.0 * g.epsilon * k1 + g.beta + 4.0 * g.epsilon**2  # eq. (41)
