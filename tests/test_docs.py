@@ -1,4 +1,4 @@
-"""The docstring examples run, each package shows its entry points, and the code cites docs/ only."""
+"""Docstring examples run, each package shows its entry points, the code cites docs/ only."""
 
 from __future__ import annotations
 

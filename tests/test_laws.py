@@ -29,7 +29,7 @@ def _state(rng):
 
 @pytest.mark.parametrize("law", ["sat-sta", "sta", "asta"])
 def test_sliding_dynamics_is_the_super_twisting_term(law, leonard, gains):
-    """With exact model and no disturbance, eq. (10) gives σ̇ = u (the sign check of docs/errata.md)."""
+    """With exact model and no disturbance, eq. (10) gives σ̇ = u (docs/errata.md sign check)."""
     rng = np.random.default_rng(1)
     eta, eta_dot, (eta_d, eta_d_dot, eta_d_ddot) = _state(rng)
     c = Controller(law, gains[law], leonard, ALL, H)
