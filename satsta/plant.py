@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from satsta.dynamics import body_acceleration
 from satsta.kinematics import jacobian, rotation
@@ -148,41 +149,75 @@ def rk4_step(
     return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+#: The AUVPlant FMU's default earth magnetic field, NED, T (its ``earth_field`` parameter).
+EARTH_FIELD = (2e-5, 0.0, 4e-5)
+
+
 @dataclass(frozen=True, eq=False)
 class SensorSignals:
-    """Ideal (noise-free) sensor signals at one instant.
+    """Ideal (noise-free) sensor signals at one instant, what the sensor models read.
 
-    ``depth`` is the depth of the pressure port; ``specific_force`` what an ideal
-    accelerometer at the body origin reads (body frame; [0, 0, −g] at rest and
-    level, z down); ``angular_rate`` the gyro's ω = ν[3:]; ``magnetic_field`` the
-    earth's field expressed in the body frame.
+    ``depth`` is the depth of the pressure port (m); ``specific_force`` what an
+    ideal accelerometer at the body origin reads (m/s², body frame; [0, 0, −g]
+    at rest and level, z down, zero in free fall); ``angular_rate`` the gyro's
+    ω = ν[3:] (rad/s); ``magnetic_field`` the earth's field in the body frame
+    (T); ``heading`` the yaw ψ (rad), what a tilt-compensated compass corrected
+    for declination reads. The AUVPlant FMU outputs the first four under the
+    same names (``specific_force[i]``, ...) and the heading as ``eta[6]``.
     """
 
     depth: float
     specific_force: np.ndarray
     angular_rate: np.ndarray
     magnetic_field: np.ndarray
+    heading: float
 
 
 def ideal_sensors(
     v: Vehicle,
-    eta: np.ndarray,
-    nu: np.ndarray,
-    nu_dot: np.ndarray,
-    sensor_position: np.ndarray,
-    earth_field: np.ndarray,
+    eta: ArrayLike,
+    nu: ArrayLike,
+    nu_dot: ArrayLike,
+    sensor_position: ArrayLike = (0.0, 0.0, 0.0),
+    earth_field: ArrayLike = EARTH_FIELD,
 ) -> SensorSignals:
-    """Ideal sensor signals from the state and ν̇ (see :class:`SensorSignals`).
+    """Ideal sensor signals of the vehicle in state (η, ν) accelerating at ν̇.
 
-    The specific force is the acceleration of the body origin relative to the
-    earth, ν̇₁ + ω × ν₁, less gravity, both in body coordinates.
+    Parameters
+    ----------
+    v : Vehicle
+        Supplies g (``v.gravity``).
+    eta, nu, nu_dot : array_like, shape (6,)
+        η, ν and ν̇ (only its linear part is used).
+    sensor_position : array_like, shape (3,)
+        The pressure port in the body frame, m.
+    earth_field : array_like, shape (3,)
+        The earth's magnetic field, NED, T.
+
+    Returns
+    -------
+    SensorSignals
+
+    Notes
+    -----
+    With the earth-frame velocity R ν₁, a_earth = d/dt (R ν₁) = R (ν̇₁ + ω × ν₁),
+    so the specific force at the body origin is
+
+        f_b = Rᵀ (a_earth − g e_z) = ν̇₁ + ω × ν₁ − g Rᵀ e_z.
+
+    The ω × ν₁ term is the transport acceleration: a vehicle turning at
+    constant surge speed has ν̇₁ = 0 yet accelerates centripetally.
     """
+    eta = np.asarray(eta, dtype=float)
+    nu = np.asarray(nu, dtype=float)
+    nu_dot = np.asarray(nu_dot, dtype=float)
     r_t = rotation(eta[3], eta[4], eta[5]).T
     omega = nu[3:]
     accel = nu_dot[:3] + np.cross(omega, nu[:3])
     return SensorSignals(
-        depth=float(eta[2] + r_t[:, 2] @ sensor_position),
+        depth=float(eta[2] + r_t[:, 2] @ np.asarray(sensor_position, dtype=float)),
         specific_force=accel - v.gravity * r_t[:, 2],
         angular_rate=omega.copy(),
-        magnetic_field=r_t @ earth_field,
+        magnetic_field=r_t @ np.asarray(earth_field, dtype=float),
+        heading=float(eta[5]),
     )
