@@ -15,9 +15,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from estimation.ekf import EkfConfig, NavigationEKF
+from estimation import EkfConfig, ImuConfig, ImuSample, NavigationEKF, SensorConfig, SensorSuite
 from estimation.openloop import measure, prescribed_motion
-from estimation.sensors import IdealSignals, ImuConfig, ImuSample, SensorConfig, SensorSuite
+from satsta.plant import SensorSignals
 from satsta.trajectory import nominal_depth_yaw
 
 
@@ -86,36 +86,23 @@ def main(argv: list[str] | None = None) -> None:
     # (IMU 100 Hz, depth and heading 20 Hz, tilt 20 Hz), from a fresh filter.
     sensors = SensorConfig()
     suite = SensorSuite(sensors, seed=2)
-    signals = IdealSignals(0.3, np.array([0.0, 0.0, -9.81]), np.zeros(3), 0.0)
+    signals = SensorSignals(0.3, np.array([0.0, 0.0, -9.81]), np.zeros(3), np.zeros(3), 0.0)
     samples = [suite.sample(k * dt, signals) for k in range(n + 1)]
     best = math.inf
     for _ in range(5):
         ekf2 = NavigationEKF(EkfConfig.from_sensors(sensors))
         t0 = time.perf_counter()
         for m in samples:
-            ekf2.step(m.t, imu=m.imu, depth=m.depth, mag=m.mag)
+            ekf2.step(m.t, imu=m.imu, depth=m.depth, mag=m.mag).flat()
         best = min(best, time.perf_counter() - t0)
     mean_step = best / len(samples) * 1e6
-    rows.append(("step() on the 100/20/20 Hz schedule, mean", mean_step))
-    # The same in the co-simulation's form: advance() on floats, then flat().
-    lists = [(m.t, m.imu.accel.tolist(), m.imu.gyro.tolist(), m.depth, m.mag) for m in samples]
-    best = math.inf
-    for _ in range(5):
-        ekf3 = NavigationEKF(EkfConfig.from_sensors(sensors))
-        t0 = time.perf_counter()
-        for t, accel, gyro, depth, mag in lists:
-            ekf3.advance(t, accel, gyro, depth, mag)
-            ekf3.flat(0.0)
-        best = min(best, time.perf_counter() - t0)
-    mean_advance = best / len(lists) * 1e6
-    rows.append(("advance() + flat() on the same schedule, mean", mean_advance))
+    rows.append(("step() + Estimate.flat() on the 100/20/20 Hz schedule, mean", mean_step))
 
     width = max(len(name) for name, _ in rows)
     print(f"NavigationEKF, {n} calls per timing (best of 5), µs per call")
     for name, us in rows:
         print(f"  {name:<{width}}  {us:8.1f}")
-    print(f"  real-time factor at 100 Hz: {1e6 / (100 * mean_step):.0f}x with step(), "
-          f"{1e6 / (100 * mean_advance):.0f}x with advance() + flat()")
+    print(f"  real-time factor of the filter alone at 100 Hz: {1e6 / (100 * mean_step):.0f}x")
 
 
 if __name__ == "__main__":

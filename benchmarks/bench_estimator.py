@@ -7,12 +7,14 @@ Run ``python benchmarks/bench_estimator.py`` (``--runs N`` timings per figure,
    ``bench_ekf.py``, on a filter warmed up on the nominal scenario);
 2. the real-time factor of the nominal scenario (60 s, Sat-STA) co-simulated
    with the navigation block (sensors + EKF at the IMU rate) and without it,
-   best of ``--runs`` (target with the estimator: 200×), in wall-clock and in
-   CPU time (``time.process_time``, which a shared machine's other load
-   disturbs less); the nav block's cost per IMU step is the difference;
+   the two alternating, best of ``--runs`` each, in wall-clock and in CPU time
+   (``time.process_time``, which a shared machine's other load disturbs
+   less), and their ratio (target: the run with the estimator no slower than
+   8× the run on truth); the nav block's cost per IMU step is the difference;
 3. where the time of one run with the estimator goes: the nav block (split into
-   the sensor models, the filter's prediction and updates, the outputs and the
-   block's own code) measured by timers around each call, the FMI calls as the
+   the sensor models, the filter's prediction and updates, filterpy's own
+   predict and update inside them, the outputs and the block's own code)
+   measured by timers around each call, the FMI calls as the
    C step loop clocks them (``Cosimulation.run(timing=True)``), the master's
    loop being the rest; then cProfile's top entries by cumulative time inside
    the nav block (the FMI calls run in C and do not show).
@@ -36,27 +38,31 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_ekf  # beside this file
+from filterpy.kalman import ExtendedKalmanFilter
 
 from cosim.navigation import NAV_OUT
 from cosim.runner import EXTRA_SIGNALS, build_system, run_law
 from cosim.scenario import load_scenario
-from estimation.ekf import NavigationEKF
-from estimation.sensors import SensorSuite
+from estimation import Estimate, NavigationEKF, SensorSuite
 
-TARGET_RTF = 200.0
+#: The run with the estimator may take at most this many times the run on truth.
+TARGET_RATIO = 8.0
 SCENARIO, LAW = "nominal", "sat-sta"
 DOF6 = range(1, 7)
 # The timed parts of the nav block: (label, class, method).
-SENSORS = ("nav: sensors (SensorSuite.sample_values)", SensorSuite, "sample_values")
-STEP = ("nav: EKF step (NavigationEKF.advance)", NavigationEKF, "advance")
+SENSORS = ("nav: sensors (SensorSuite.sample)", SensorSuite, "sample")
+STEP = ("nav: EKF step (NavigationEKF.step)", NavigationEKF, "step")
+OUTPUTS = ("nav: outputs (Estimate.flat)", Estimate, "flat")
 PARTS = (
     SENSORS,
     STEP,
     ("nav:   of which predict (_propagate)", NavigationEKF, "_propagate"),
+    ("nav:     of which filterpy's predict", ExtendedKalmanFilter, "predict"),
     ("nav:   of which depth updates", NavigationEKF, "update_depth"),
     ("nav:   of which heading updates", NavigationEKF, "update_heading"),
     ("nav:   of which tilt updates", NavigationEKF, "update_tilt"),
-    ("nav: outputs (NavigationEKF.flat)", NavigationEKF, "flat"),
+    ("nav:     of which filterpy's update", ExtendedKalmanFilter, "update"),
+    OUTPUTS,
 )
 
 
@@ -79,20 +85,17 @@ def filter_costs(repeat: int) -> list[tuple[str, float]]:
     ]
 
 
-def best_wall(fn: Callable[[], Any], runs: int) -> float:
-    """Best of ``runs`` wall-clock timings of ``fn()``, s."""
-    return best_times(fn, runs)[0]
-
-
-def best_times(fn: Callable[[], Any], runs: int) -> tuple[float, float]:
-    """Best of ``runs`` timings of ``fn()``: (wall clock, CPU time of this process), s."""
-    wall = cpu = float("inf")
+def best_times(fns: list[Callable[[], Any]], runs: int) -> list[tuple[float, float]]:
+    """Best of ``runs`` timings of each of ``fns``, called in turn so that a change in
+    the machine's load falls on all of them: [(wall clock, CPU time of this process)], s."""
+    best = [(float("inf"), float("inf"))] * len(fns)
     for _ in range(runs):
-        t0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        wall = min(wall, time.perf_counter() - t0)
-        cpu = min(cpu, time.process_time() - c0)
-    return wall, cpu
+        for i, fn in enumerate(fns):
+            t0, c0 = time.perf_counter(), time.process_time()
+            fn()
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            best[i] = (min(best[i][0], wall), min(best[i][1], cpu))
+    return best
 
 
 def _record() -> list[str]:
@@ -186,27 +189,29 @@ def main(argv: list[str] | None = None) -> None:
 
     s = load_scenario(SCENARIO)
     run_law(s, LAW, estimator="ekf")  # warm up: FMU extraction, imports, caches
-    t_ekf, c_ekf = best_times(lambda: run_law(s, LAW, estimator="ekf"), args.runs)
-    t_truth, c_truth = best_times(lambda: run_law(s, LAW, estimator="none"), args.runs)
-    rtf = s.duration / t_ekf
+    (t_ekf, c_ekf), (t_truth, c_truth) = best_times(
+        [lambda: run_law(s, LAW, estimator="ekf"), lambda: run_law(s, LAW, estimator="none")],
+        args.runs)
     n_nav = round(s.duration * 100)  # IMU rate 100 Hz
+    ratio, cpu_ratio = t_ekf / t_truth, c_ekf / c_truth
     print(f"\n2. Real-time factor, {SCENARIO} ({s.duration:g} s), {LAW}, run_law, "
-          f"best of {args.runs}")
-    print(f"   with the estimator:    {t_ekf:7.3f} s  {rtf:7.1f}x   (target {TARGET_RTF:g}x: "
-          f"{'met' if rtf >= TARGET_RTF else 'NOT met'});  CPU time {c_ekf:.3f} s, "
-          f"{s.duration / c_ekf:.1f}x")
+          f"best of {args.runs}, alternating")
+    print(f"   with the estimator:    {t_ekf:7.3f} s  {s.duration / t_ekf:7.1f}x"
+          f"   CPU time {c_ekf:.3f} s, {s.duration / c_ekf:.1f}x")
     print(f"   on truth (no nav):     {t_truth:7.3f} s  {s.duration / t_truth:7.1f}x"
           f"   CPU time {c_truth:.3f} s, {s.duration / c_truth:.1f}x")
+    print(f"   ratio estimator/truth: {ratio:7.2f}    CPU time {cpu_ratio:.2f}   (target at most "
+          f"{TARGET_RATIO:g}: {'met' if max(ratio, cpu_ratio) <= TARGET_RATIO else 'NOT met'})")
     print(f"   the nav block adds     {t_ekf - t_truth:7.3f} s, "
           f"{1e6 * (t_ekf - t_truth) / n_nav:.1f} µs per IMU step (CPU time: "
-          f"{1e6 * (c_ekf - c_truth) / n_nav:.1f} µs); {TARGET_RTF:g}x would leave it "
-          f"{1e6 * max(s.duration / TARGET_RTF - t_truth, 0.0) / n_nav:.1f} µs")
+          f"{1e6 * (c_ekf - c_truth) / n_nav:.1f} µs); the target leaves it "
+          f"{1e6 * (TARGET_RATIO - 1.0) * t_truth / n_nav:.1f} µs")
 
     total, fmi, parts, calls = breakdown(args.runs)
     print(f"\n3. Where the time goes: one run with the estimator, timers around each call "
           f"(best of {args.runs}): {total:.3f} s")
     nav = parts.get("block nav", 0.0)
-    inner = parts.get(SENSORS[0], 0.0) + parts.get(STEP[0], 0.0) + parts.get(PARTS[-1][0], 0.0)
+    inner = parts.get(SENSORS[0], 0.0) + parts.get(STEP[0], 0.0) + parts.get(OUTPUTS[0], 0.0)
     rows = [("nav block (Navigation.__call__)", nav, calls.get("block nav", 0))]
     for label, _, _ in PARTS:
         rows.append((label, parts.get(label, 0.0), calls.get(label, 0)))

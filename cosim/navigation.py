@@ -1,8 +1,8 @@
 """The estimator in the loop: sensors and the EKF as a block between plant and controller.
 
 The block runs at the IMU rate. At each step it takes the plant's ideal sensor
-signals at t (depth of the pressure port, specific force, angular rate, and the
-heading the magnetometer model measures), samples the sensors that are due,
+signals at t (:class:`satsta.plant.SensorSignals`, which the AUVPlant FMU
+outputs), samples the sensors that are due,
 steps the filter, and outputs η̂, η̂̇ for the controller. x and y are not
 observable from these sensors: they are output as 0 (and their rates as 0), and
 a scenario that uses the filter must leave them uncontrolled, as the paper's
@@ -21,19 +21,23 @@ outputs.
 from __future__ import annotations
 
 import math
-import struct
-from dataclasses import fields
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from cosim.master import PythonBlock
-from estimation.ekf import EkfConfig, NavigationEKF
-from estimation.sensors import SensorConfig, SensorSuite
+from estimation import EkfConfig, NavigationEKF, SensorConfig, SensorSuite
+from satsta.config import Table
+from satsta.plant import SensorSignals
 
 DOF6 = range(1, 7)
-SIGNALS_IN = (["depth"] + [f"specific_force[{i}]" for i in range(1, 4)]
-              + [f"angular_rate[{i}]" for i in range(1, 4)] + ["eta[6]"])
+AXES = range(1, 4)
+#: The plant's ideal sensor signals (:class:`satsta.plant.SensorSignals`), the
+#: heading as the yaw ``eta[6]``.
+SIGNALS_IN = (["depth"] + [f"specific_force[{i}]" for i in AXES]
+              + [f"angular_rate[{i}]" for i in AXES] + [f"magnetic_field[{i}]" for i in AXES]
+              + ["eta[6]"])
 #: The block's outputs. The first twelve feed the controller; the others are
 #: recorded beside the plant's truth (:func:`cosim.runner.run_law`):
 #: ``sigma_eta_hat[i]``, ``sigma_eta_hat_dot[i]`` the filter's 1σ of η̂ and η̂̇
@@ -43,30 +47,21 @@ SIGNALS_IN = (["depth"] + [f"specific_force[{i}]" for i in range(1, 4)]
 NAV_OUT = ([f"eta_hat[{i}]" for i in DOF6] + [f"eta_hat_dot[{i}]" for i in DOF6]
            + [f"sigma_eta_hat[{i}]" for i in DOF6] + [f"sigma_eta_hat_dot[{i}]" for i in DOF6]
            + ["depth_meas", "heading_meas"]
-           + [f"specific_force_meas[{i}]" for i in range(1, 4)]
-           + [f"angular_rate_meas[{i}]" for i in range(1, 4)])
-
-_PACK_OUT = struct.Struct(f"{len(NAV_OUT)}d").pack_into  # native float64, as numpy's
-_F8 = np.dtype(np.float64)
+           + [f"specific_force_meas[{i}]" for i in AXES]
+           + [f"angular_rate_meas[{i}]" for i in AXES])
+_N_ESTIMATE = 24  # the outputs of Estimate.flat
 
 
 class Navigation:
-    """Sensor suite + EKF stepped by the master (see the module docstring).
-
-    Per call it builds no sample or estimate objects: the sensors return floats
-    (:meth:`SensorSuite.sample_values`), the filter steps on them
-    (:meth:`NavigationEKF.advance`), and the 32 outputs are written in one slice
-    assignment from the filter's :meth:`NavigationEKF.flat` and the held
-    measurements.
-    """
+    """Sensor suite + EKF stepped by the master (see the module docstring)."""
 
     def __init__(self, sensors: SensorConfig, estimator: EkfConfig, seed: int) -> None:
         self.suite = SensorSuite(sensors, seed)
         self.ekf = NavigationEKF(estimator)
         self.t_last: float | None = None
         # The latest sample of each sensor, held until the next one: depth,
-        # heading, specific force (3), angular rate (3); the outputs 24..31.
-        self._meas = [0.0] * 8
+        # heading, specific force (3), angular rate (3).
+        self._meas = np.zeros(len(NAV_OUT) - _N_ESTIMATE)
 
     def __call__(self, t: float, inputs: np.ndarray, out: np.ndarray) -> None:
         if self.t_last is None and not inputs[1:4].any():
@@ -75,72 +70,72 @@ class Navigation:
         if self.t_last is not None and t <= self.t_last:
             return  # a repeated call: the outputs of t_last hold
         self.t_last = t
-        # One conversion of the inputs to floats; the sensors work on floats.
-        v = inputs.tolist()
-        accel, gyro, depth, mag = self.suite.sample_values(t, v[0], v[1:4], v[4:7], v[7])
-        ekf = self.ekf
-        if accel is None and not ekf.initialized:
+        # Views of the master's input buffer: the sensors read them at once.
+        signals = SensorSignals(float(inputs[0]), inputs[1:4], inputs[4:7], inputs[7:10],
+                                float(inputs[10]))
+        m = self.suite.sample(t, signals)
+        if m.imu is None and not self.ekf.initialized:
             out[:] = 0.0
             return
-        ekf.advance(t, accel, gyro, depth, mag)
+        estimate = self.ekf.step(t, m.imu, depth=m.depth, mag=m.mag)
         meas = self._meas
-        if depth is not None:
-            meas[0] = depth
-        if mag is not None:
-            meas[1] = mag
-        if accel is not None:
-            meas[2:] = accel + gyro
-        # η̂, η̂̇ and their 1σ, then the held measurements, in one write; x, y and
-        # their rates are not estimated and output as 0.
-        values = ekf.flat(0.0) + meas
-        if out.dtype is _F8 and out.flags.c_contiguous:
-            # The 32 floats straight into the output's buffer: half the cost of
-            # numpy's list conversion in out[:] = values.
-            _PACK_OUT(out, 0, *values)
-        else:
-            out[:] = values
+        if m.depth is not None:
+            meas[0] = m.depth
+        if m.mag is not None:
+            meas[1] = m.mag
+        if m.imu is not None:
+            meas[2:5] = m.imu.accel
+            meas[5:8] = m.imu.gyro
+        # x, y and their rates are not estimated and output as 0.
+        out[:_N_ESTIMATE] = estimate.flat(0.0)
+        out[_N_ESTIMATE:] = meas
 
 
-def _configs(sensors: dict[str, Any] | None, estimator: dict[str, Any] | None,
-             gravity: float) -> tuple[SensorConfig, EkfConfig]:
-    sensor_config = SensorConfig.from_mapping(sensors)
+Tables = Table | Mapping[str, Any] | None
+
+
+def _table(data: Tables, key: str) -> Table | None:
+    """A scenario's table as it is, or a mapping built in code labelled with its key."""
+    return data if data is None or isinstance(data, Table) else Table(data, key, f"{key}.")
+
+
+def _configs(sensors: Tables, estimator: Tables, gravity: float) -> tuple[SensorConfig, EkfConfig]:
+    sensor_config = SensorConfig.from_table(_table(sensors, "sensors"))
     # The filter's sensor model follows the simulated sensors; the tuning table adds the rest.
-    known = {f.name for f in fields(EkfConfig)}
-    unknown = sorted(set(estimator or {}) - known)
-    if unknown:
-        raise ValueError(f"estimator_tuning.{unknown[0]}: unknown key "
-                         f"(known: {', '.join(sorted(known))})")
-    return sensor_config, EkfConfig.from_sensors(sensor_config, gravity=gravity,
-                                                 **(estimator or {}))
+    ekf_config = EkfConfig.from_sensors(sensor_config, gravity=gravity,
+                                        tuning=_table(estimator, "estimator_tuning"))
+    return sensor_config, ekf_config
 
 
-def check_navigation(sensors: dict[str, Any] | None, estimator: dict[str, Any] | None,
-                     gravity: float, communication_step: float | None = None) -> None:
-    """Validate a scenario's [sensors] and [estimator_tuning] tables (ValueError names the key).
+def check_navigation(sensors: Tables, estimator: Tables, gravity: float,
+                     communication_step: float | None = None) -> None:
+    """Validate a scenario's [sensors] and [estimator_tuning] tables.
 
-    With ``communication_step`` (the scenario's ``plant.communication_step``), also
-    check that the IMU period is a whole multiple of it: the block steps with the
-    master, and a faster IMU would sample the plant's held outputs twice.
+    Tables (:class:`satsta.config.Table`) or mappings; the error
+    (:class:`satsta.config.ConfigError`, or the tables' own class) names the
+    file or label and the key. With ``communication_step`` (the scenario's
+    ``plant.communication_step``), also check that the IMU period is a whole
+    multiple of it: the block steps with the master, and a faster IMU would
+    sample the plant's held outputs twice.
     """
-    sensor_config, _ = _configs(sensors, estimator, gravity)
+    table = _table(sensors, "sensors") or Table({}, "sensors", "sensors.")
+    sensor_config, _ = _configs(table, estimator, gravity)
     if communication_step is not None:
-        period = 1.0 / sensor_config.imu.rate
+        rate = sensor_config.imu.rate
+        period = 1.0 / rate
         k = round(period / communication_step)
         if k < 1 or abs(k * communication_step - period) > 1e-9 * period:
-            raise ValueError(
-                f"sensors.imu.rate: {sensor_config.imu.rate:g} Hz gives a period of "
-                f"{period:.6g} s, not a whole multiple of plant.communication_step "
-                f"({communication_step:g} s)")
+            raise table.table_or_empty("imu").problem(
+                "rate", f"{rate:g} Hz gives a period of {period:.6g} s, not a whole multiple "
+                f"of plant.communication_step ({communication_step:g} s)")
 
 
-def navigation_block(
-    sensors: dict[str, Any] | None, estimator: dict[str, Any] | None, seed: int,
-    gravity: float,
-) -> PythonBlock:
+def navigation_block(sensors: Tables, estimator: Tables, seed: int,
+                     gravity: float) -> PythonBlock:
     """The ``nav`` block, stepping at the IMU rate, from a scenario's tables."""
     sensor_config, ekf_config = _configs(sensors, estimator, gravity)
     nav = Navigation(sensor_config, ekf_config, seed)
     step = 1.0 / sensor_config.imu.rate
-    if not math.isfinite(step) or step <= 0.0:
-        raise ValueError("sensors.imu.rate: must be positive")
+    if not math.isfinite(step):
+        raise ValueError(f"sensors.imu.rate: {sensor_config.imu.rate!r} Hz has no finite period")
     return PythonBlock("nav", step, NAV_OUT, nav, input_names=SIGNALS_IN)

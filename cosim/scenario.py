@@ -235,16 +235,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     seed = r.integer("seed", 0, minimum=0)
     sensors = r.get("sensors")
     tuning = r.get("estimator_tuning")
-    for key, table in (("sensors", sensors), ("estimator_tuning", tuning)):
-        if table is not None and not isinstance(table, dict):
-            raise r.fail(key, "a table", table)
+    navigation_tables = r.table("sensors"), r.table("estimator_tuning")
     if estimator == "ekf" or sensors is not None:
         from cosim.navigation import check_navigation
 
-        try:
-            check_navigation(sensors, tuning, plant_vehicle.gravity, comm)
-        except ValueError as exc:
-            raise ScenarioError(f"{path}: {exc}") from None
+        check_navigation(*navigation_tables, plant_vehicle.gravity, comm)
         if estimator == "ekf" and (mask[0] or mask[1]):
             raise ScenarioError(f"{path}: key 'controller.mask': x and y are not observable "
                                 "from the sensors the estimator uses; leave them uncontrolled")

@@ -7,8 +7,9 @@ sensors read is derived from it analytically and consistently:
 
 * Θ̇, Θ̈ in closed form; ω = T(Θ)⁻¹ Θ̇ and ω̇ by differentiating that product;
 * a_earth = [ẍ, ÿ, z̈]; ν₁ = Rᵀ η̇₁ and ν̇₁ = Rᵀ a_earth − ω × ν₁;
-* f_b = Rᵀ (a_earth − g e_z), which equals
-  :func:`estimation.sensors.ideal_signals` on (η, ν, ν̇).
+* f_b = Rᵀ (a_earth − g e_z), which equals the specific force of
+  :func:`satsta.plant.ideal_sensors` on (η, ν, ν̇) (tests/test_ekf.py holds the
+  two equal: this one is an independent derivation, vectorised over time).
 
 All of it is vectorised over time. The module then samples the sensors, runs
 :class:`estimation.ekf.NavigationEKF` step by step, and computes NEES against the
@@ -24,8 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from estimation.ekf import DIM_X, EkfConfig, NavigationEKF, UpdateRecord, state_error
-from estimation.sensors import MeasurementSeries, SensorConfig, SensorSuite
+from estimation.config import EkfConfig, SensorConfig
+from estimation.ekf import NavigationEKF
+from estimation.estimate import UpdateRecord
+from estimation.model import DIM_X, state_error
+from estimation.sensors import MeasurementSeries, SensorSuite
 from satsta.trajectory import Trajectory
 
 __all__ = [

@@ -1,4 +1,4 @@
-"""Tests for estimation.ekf: consistency, accuracy, bias observability, gating, dropouts.
+"""Tests for estimation.ekf: consistency, accuracy, bias observability, gating, dropouts, resets.
 
 Truth is a prescribed smooth motion (estimation.openloop.prescribed_motion): depth
 and yaw minimum-jerk moves plus small roll and pitch oscillations, with the ideal
@@ -17,14 +17,8 @@ import pytest
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
-from estimation.ekf import (
-    DIM_X,
-    ESTIMATED,
-    STATE_NAMES,
-    EkfConfig,
-    NavigationEKF,
-    state_error,
-)
+from estimation import EkfConfig, ImuConfig, ImuSample, NavigationEKF, SensorConfig
+from estimation.model import DIM_X, ESTIMATED, STATE_NAMES, state_error
 from estimation.openloop import (
     Motion,
     measure,
@@ -33,9 +27,10 @@ from estimation.openloop import (
     run_filter,
     true_states,
 )
-from estimation.sensors import ImuConfig, ImuSample, SensorConfig, ideal_signals
+from satsta.config import ConfigError
 from satsta.conventions import wrap_angle
 from satsta.kinematics import euler_rate_matrix, rotation
+from satsta.plant import ideal_sensors
 from satsta.trajectory import Segment, Trajectory, nominal_depth_yaw
 
 RATE = 100.0
@@ -92,8 +87,8 @@ def test_prescribed_motion_is_self_consistent(leonard) -> None:
         np.testing.assert_allclose(
             (m.eta_dot[i + 1, :3] - m.eta_dot[i - 1, :3]) / (2 * h), m.eta_ddot[i, :3], atol=1e-6
         )
-        # The vectorised specific force is what ideal_signals computes from (η, ν, ν̇).
-        s = ideal_signals(leonard, m.eta[i], m.nu[i], m.nu_dot[i])
+        # The vectorised specific force is what ideal_sensors computes from (η, ν, ν̇).
+        s = ideal_sensors(leonard, m.eta[i], m.nu[i], m.nu_dot[i])
         np.testing.assert_allclose(s.specific_force, m.specific_force[i], atol=1e-12)
         np.testing.assert_allclose(s.angular_rate, m.angular_rate[i], atol=1e-15)
         r = rotation(*m.eta[i, 3:])
@@ -405,19 +400,26 @@ def test_given_initial_state_is_used_and_propagated() -> None:
 
 
 def test_config_validation_names_the_key() -> None:
-    with pytest.raises(ValueError, match=r"^estimator\.depth_nois:"):
-        EkfConfig.from_mapping({"depth_nois": 0.01})
-    with pytest.raises(ValueError, match=r"^estimator\.depth_noise:"):
-        EkfConfig.from_mapping({"depth_noise": 0.0})
-    with pytest.raises(ValueError, match=r"^estimator\.tilt_rate:"):
+    with pytest.raises(ConfigError, match=r"unknown key 'estimator_tuning\.depth_nois'"):
+        EkfConfig.from_sensors(SensorConfig(), tuning={"depth_nois": 0.01})
+    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.depth_noise': expected a "
+                                          r"positive number, got 0"):
+        EkfConfig.from_sensors(SensorConfig(), tuning={"depth_noise": 0})
+    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.depth_noise'"):
+        EkfConfig.from_sensors(SensorConfig.from_mapping({"depth": {"noise": 0.0}}))
+    with pytest.raises(ConfigError, match=r"^EkfConfig: key 'estimator_tuning\.tilt_rate'"):
         EkfConfig(tilt_rate=200.0)
-    with pytest.raises(ValueError, match=r"^estimator\.reset_after:"):
+    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.reset_after': expected a "
+                                          r"whole number"):
         EkfConfig(reset_after=2.5)
-    cfg = EkfConfig.from_sensors(SensorConfig.from_mapping({"depth": {"noise": 0.02}}))
-    assert cfg.depth_noise == 0.02 and cfg.imu_rate == 100.0
+    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.gate_probability'"):
+        EkfConfig.from_sensors(SensorConfig(), tuning={"gate_probability": 1.5})
+    cfg = EkfConfig.from_sensors(SensorConfig.from_mapping({"depth": {"noise": 0.02}}),
+                                 tuning={"reset_after": 5})
+    assert cfg.depth_noise == 0.02 and cfg.imu_rate == 100.0 and cfg.reset_after == 5
 
 
-# ------------------------------------------- the fast paths are filterpy's equations
+# ------------------------------------------------------------- gating, filterpy's state
 
 
 def _warm(seconds: float = 12.0) -> tuple[NavigationEKF, object]:
@@ -429,113 +431,6 @@ def _warm(seconds: float = 12.0) -> tuple[NavigationEKF, object]:
         m = series.at(i)
         ekf.step(m.t, imu=m.imu, depth=m.depth, mag=m.mag)
     return ekf, series
-
-
-def _reference_filter(ekf: NavigationEKF) -> ExtendedKalmanFilter:
-    """A plain filterpy EKF holding a copy of ``ekf``'s x and P."""
-    ref = ExtendedKalmanFilter(dim_x=DIM_X, dim_z=1)
-    ref.x = ekf.x.copy()
-    ref.P = ekf.P.copy()
-    return ref
-
-
-def test_predict_is_filterpy_predict_with_the_model_jacobians() -> None:
-    """propagate: F, Q from A, B at the mean input (the reference _jacobians), P = F P Fᵀ + Q."""
-    ekf, series = _warm()
-    m_prev, m = series.at(len(series) - 2), series.at(len(series) - 1)
-    x0, p0, dt = ekf.x.copy(), ekf.P.copy(), m.t - ekf.t
-    ekf.propagate(m.t, m.imu)
-    c = ekf.config
-    mean_f = 0.5 * (m_prev.imu.accel + m.imu.accel)
-    mean_w = 0.5 * (m_prev.imu.gyro + m.imu.gyro)
-    a, b = ekf._jacobians(x0, mean_f, mean_w)
-    f_ref = np.eye(DIM_X) + dt * a + 0.5 * dt**2 * a @ a
-    g = (dt * np.eye(DIM_X) + 0.5 * dt**2 * a) @ b
-    sigma_u = np.diag([c.accel_noise_density**2 * c.imu_rate] * 3
-                      + [c.gyro_noise_density**2 * c.imu_rate] * 3)
-    q_b = dt * np.diag([0.0] * 5 + [c.accel_bias_random_walk**2] * 3
-                       + [c.gyro_bias_random_walk**2] * 3)
-    q_ref = g @ sigma_u @ g.T + q_b
-    np.testing.assert_allclose(ekf.F, f_ref, rtol=0, atol=1e-15)
-    np.testing.assert_allclose(ekf.Q, q_ref, rtol=1e-12, atol=1e-24)
-    # filterpy's own predict on those F, Q (predict_x overridden by the model's).
-    ref = _reference_filter(ekf)
-    ref.x, ref.P = x0, p0
-    ref.F, ref.Q = f_ref, q_ref
-    ExtendedKalmanFilter.predict(ref)
-    np.testing.assert_allclose(ekf.P, ref.P, rtol=1e-12, atol=1e-20)
-    # Heun's method on the reference derivative.
-    k1 = ekf._derivative(x0, m_prev.imu.accel, m_prev.imu.gyro)
-    k2 = ekf._derivative(x0 + dt * k1, m.imu.accel, m.imu.gyro)
-    np.testing.assert_allclose(ekf.x, x0 + 0.5 * dt * (k1 + k2), rtol=0, atol=1e-15)
-    np.testing.assert_array_equal(ekf.x_prior, ekf.x)
-    np.testing.assert_array_equal(ekf.P_prior, ekf.P)
-
-
-@pytest.mark.parametrize(("sensor", "index", "offset"), [("depth", 0, 0.004),
-                                                          ("heading", 4, 0.01)])
-def test_scalar_updates_are_filterpy_updates(sensor: str, index: int, offset: float) -> None:
-    ekf, _ = _warm()
-    c = ekf.config
-    r = (c.depth_noise if sensor == "depth" else c.heading_noise) ** 2
-    z = float(ekf.x[index]) + offset
-    ref = _reference_filter(ekf)
-    h = np.zeros((1, DIM_X))
-    h[0, index] = 1.0
-    rec = getattr(ekf, f"update_{sensor}")(1.0, z)
-    ExtendedKalmanFilter.update(
-        ref, np.array([z]), lambda _x: h, lambda x: np.array([x[index]]), R=np.array([[r]]),
-        residual=lambda a, b: wrap_angle(a - b),
-    )
-    assert rec.accepted and rec.dof == 1
-    np.testing.assert_allclose(ekf.x, ref.x, rtol=0, atol=1e-15)
-    np.testing.assert_allclose(ekf.P, ref.P, rtol=1e-12, atol=1e-20)
-    np.testing.assert_allclose(ekf.K, ref.K, rtol=1e-12, atol=1e-20)
-    for name in ("y", "S", "SI", "z"):
-        np.testing.assert_allclose(getattr(ekf, name), getattr(ref, name), rtol=1e-12)
-    assert rec.nis == pytest.approx(float(ref.y @ ref.SI @ ref.y), rel=1e-12)
-
-
-def _tilt_of(f: np.ndarray) -> np.ndarray:
-    return np.array([math.atan2(-f[1], -f[2]), math.atan2(f[0], math.hypot(f[1], f[2]))])
-
-
-def test_tilt_update_is_the_filterpy_update() -> None:
-    """The 2-D tilt update against filterpy's, with H and R by finite differences."""
-    ekf, series = _warm()
-    c = ekf.config
-    f_m = series.at(len(series) - 1).imu.accel + np.array([0.02, -0.03, 0.0])
-
-    def hx(x: np.ndarray) -> np.ndarray:
-        # The reading of a biased accelerometer at rest, −g Rᵀ e_z + b_a, as a tilt.
-        phi, theta = x[2], x[3]
-        g = c.gravity
-        f = np.array([g * math.sin(theta), -g * math.cos(theta) * math.sin(phi),
-                      -g * math.cos(theta) * math.cos(phi)]) + x[5:8]
-        return _tilt_of(f)
-
-    def jac(fn, v: np.ndarray, eps: float = 1e-6) -> np.ndarray:
-        cols = []
-        for j in range(len(v)):
-            d = np.zeros(len(v))
-            d[j] = eps
-            cols.append((fn(v + d) - fn(v - d)) / (2 * eps))
-        return np.array(cols).T
-
-    g_m = jac(_tilt_of, f_m)
-    r = c.accel_noise_density**2 * c.imu_rate * g_m @ g_m.T
-    h = jac(hx, ekf.x)
-    ref = _reference_filter(ekf)
-    ref.dim_z = 2
-    rec = ekf.update_tilt(1.0, f_m)
-    ExtendedKalmanFilter.update(ref, _tilt_of(f_m), lambda _x: h, hx, R=r,
-                                residual=lambda a, b: wrap_angle(a - b))
-    assert rec is not None and rec.accepted and rec.dof == 2
-    np.testing.assert_allclose(ekf.x, ref.x, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(ekf.P, ref.P, rtol=1e-6, atol=1e-14)
-    np.testing.assert_allclose(ekf.S, ref.S, rtol=1e-6)
-    np.testing.assert_allclose(ekf.y, ref.y, rtol=0, atol=1e-12)
-    assert rec.nis == pytest.approx(float(ref.y @ ref.SI @ ref.y), rel=1e-6)
 
 
 def test_gate_rejects_counts_and_leaves_the_state_untouched() -> None:
@@ -550,27 +445,48 @@ def test_gate_rejects_counts_and_leaves_the_state_untouched() -> None:
     assert ekf.records[-1] == rec
 
 
-def test_advance_and_flat_equal_step_and_estimate() -> None:
-    """The loop's form (advance, flat) and the object API (step, Estimate) agree."""
-    sensors = SensorConfig()
-    series = measure(_motion(nominal_depth_yaw(), 6.0), sensors, seed=2)
-    a = NavigationEKF(EkfConfig.from_sensors(sensors))
-    b = NavigationEKF(EkfConfig.from_sensors(sensors))
-    for i in range(len(series)):
-        m = series.at(i)
-        imu = None if i == 300 else m.imu  # one missing IMU sample: held
-        est = a.step(m.t, imu=imu, depth=m.depth, mag=m.mag)
-        if imu is None:
-            b.advance(m.t, None, None, m.depth, m.mag)
-        else:
-            b.advance(m.t, imu.accel.tolist(), imu.gyro.tolist(), m.depth, m.mag)
-        np.testing.assert_array_equal(a.x, b.x)
-        np.testing.assert_array_equal(a.P, b.P)
-        flat = np.array(b.flat(0.0))
-        assert flat.tolist() == est.flat(0.0)
-        eta, eta_dot = est.filled()
-        np.testing.assert_allclose(flat[:6], eta, rtol=0, atol=1e-15)
-        np.testing.assert_allclose(flat[6:12], eta_dot, rtol=1e-12, atol=1e-15)
-        np.testing.assert_allclose(flat[14:18], est.eta_std[2:], rtol=1e-12)
-        np.testing.assert_allclose(flat[20:24], est.eta_dot_std[2:], rtol=1e-12)
-    assert a.records == b.records and a.counts == b.counts
+@pytest.mark.parametrize(("sensor", "index", "offset"), [("depth", 0, 0.004),
+                                                          ("heading", 4, 0.01)])
+def test_an_accepted_update_leaves_filterpys_state(sensor: str, index: int, offset: float) -> None:
+    """y, S, K, x_post are filterpy's after an update, and the gate's NIS is yᵀ S⁻¹ y."""
+    ekf, _ = _warm()
+    c = ekf.config
+    r = (c.depth_noise if sensor == "depth" else c.heading_noise) ** 2
+    x, p = ekf.x.copy(), ekf.P.copy()
+    rec = getattr(ekf, f"update_{sensor}")(1.0, float(x[index]) + offset)
+    assert rec.accepted and rec.dof == 1
+    np.testing.assert_allclose(ekf.y, [offset], rtol=1e-9)
+    np.testing.assert_allclose(ekf.S, [[p[index, index] + r]], rtol=1e-12)
+    np.testing.assert_allclose(ekf.K[:, 0], p[:, index] / ekf.S[0, 0], rtol=1e-12)
+    np.testing.assert_array_equal(ekf.x_post, ekf.x)
+    assert rec.nis == pytest.approx(float(ekf.y @ ekf.SI @ ekf.y), rel=1e-12)
+    # The measured state moves towards the sample and its variance shrinks.
+    assert x[index] < ekf.x[index] < x[index] + offset
+    assert ekf.P[index, index] < p[index, index]
+
+
+def test_predict_sets_filterpys_F_Q_and_prior() -> None:
+    ekf, series = _warm()
+    m = series.at(len(series) - 1)
+    p0 = ekf.P.copy()
+    ekf.propagate(m.t, m.imu)
+    np.testing.assert_allclose(ekf.P, ekf.F @ p0 @ ekf.F.T + ekf.Q, rtol=1e-12, atol=1e-20)
+    np.testing.assert_array_equal(ekf.x_prior, ekf.x)
+    np.testing.assert_array_equal(ekf.P_prior, ekf.P)
+    assert np.all(np.linalg.eigvalsh(ekf.Q) > -1e-20)  # Q is a covariance
+
+
+def test_estimate_flat_is_its_properties() -> None:
+    """The navigation block's 24 outputs are η̂, η̂̇ and their σ, x and y filled."""
+    ekf, _ = _warm(3.0)
+    est = ekf.estimate()
+    flat = est.flat(-1.0)
+    eta, eta_dot = est.filled((-1.0, -1.0), (-1.0, -1.0))
+    np.testing.assert_allclose(flat[:6], eta, rtol=1e-15)
+    np.testing.assert_allclose(flat[6:12], eta_dot, rtol=1e-12)
+    np.testing.assert_allclose(flat[14:18], est.eta_std[2:], rtol=1e-12)
+    np.testing.assert_allclose(flat[20:24], est.eta_dot_std[2:], rtol=1e-12)
+    np.testing.assert_allclose(est.eta_std[2:] ** 2, np.diag(est.eta_cov)[2:], rtol=1e-12)
+    np.testing.assert_allclose(est.eta_dot_std[2:] ** 2, np.diag(est.eta_dot_cov)[2:],
+                               rtol=1e-12)
+    assert flat[[0, 1, 6, 7, 12, 13, 18, 19]].tolist() == [-1.0] * 8

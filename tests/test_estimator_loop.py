@@ -27,11 +27,11 @@ from cosim.report import (
 )
 from cosim.runner import build_system, run_law
 from cosim.scenario import SCENARIO_DIR, ScenarioError, load_scenario, scenario_names
-from estimation.ekf import EkfConfig, NavigationEKF
+from estimation import EkfConfig, NavigationEKF, SensorConfig, SensorSuite
 from estimation.openloop import prescribed_motion
-from estimation.sensors import IdealSignals, SensorConfig, SensorSuite
 from satsta.conventions import wrap_angle
 from satsta.laws import LAW_NAMES
+from satsta.plant import SensorSignals, ideal_sensors
 from satsta.trajectory import nominal_depth_yaw
 
 #: Sat-STA's tracking RMSE with the controller fed the EKF's estimates, divided by
@@ -298,7 +298,7 @@ def test_valid_sensor_figures_load(tmp_path):
 @pytest.mark.parametrize("rate", [30.0, 200.0])
 def test_imu_period_must_be_a_multiple_of_the_communication_step(rate):
     check_navigation({"imu": {"rate": 50.0}}, None, 9.81, communication_step=0.01)
-    with pytest.raises(ValueError, match=r"^sensors\.imu\.rate: .*plant\.communication_step"):
+    with pytest.raises(ValueError, match=r"key 'sensors\.imu\.rate': .*plant\.communication_step"):
         check_navigation({"imu": {"rate": rate}}, None, 9.81, communication_step=0.01)
 
 
@@ -313,18 +313,21 @@ def test_scenario_with_imu_period_off_the_communication_grid_is_rejected(tmp_pat
 # ------------------------------------------ the block: deterministic, same as the API
 
 
-def _nav_inputs(seconds: float = 8.0) -> tuple[np.ndarray, np.ndarray]:
+def _nav_inputs(vehicle, seconds: float = 8.0) -> tuple[np.ndarray, np.ndarray]:
     """Times and rows of the nav block's inputs (SIGNALS_IN) along a known motion."""
     t = np.arange(round(seconds * 100) + 1) / 100.0
     m = prescribed_motion(t, nominal_depth_yaw(), roll=(0.05, 0.2, 0.0))
-    rows = np.column_stack([m.eta[:, 2], m.specific_force, m.angular_rate, m.eta[:, 5]])
-    return t, rows
+    rows = []
+    for k in range(len(t)):
+        s = ideal_sensors(vehicle, m.eta[k], m.nu[k], m.nu_dot[k])
+        rows.append([s.depth, *s.specific_force, *s.angular_rate, *s.magnetic_field, s.heading])
+    return t, np.array(rows)
 
 
 def _run_block(fn, t, rows) -> np.ndarray:
     signals = np.zeros(40)  # the block's outputs are a view of the master's signals
     out = signals[3:35]
-    fn(0.0, np.zeros(8), out)  # the master's pre-initialisation call
+    fn(0.0, np.zeros(len(SIGNALS_IN)), out)  # the master's pre-initialisation call
     assert not out.any()
     got = []
     for k, (tk, row) in enumerate(zip(t, rows, strict=True)):
@@ -337,8 +340,8 @@ def _run_block(fn, t, rows) -> np.ndarray:
     return np.array(got)
 
 
-def test_navigation_block_is_bit_identical_for_a_seed_and_matches_the_step_api():
-    t, rows = _nav_inputs()
+def test_navigation_block_is_bit_identical_for_a_seed_and_matches_the_step_api(leonard):
+    t, rows = _nav_inputs(leonard)
     a = _run_block(navigation_block(None, None, 3, 9.81).fn, t, rows)
     b = _run_block(navigation_block(None, None, 3, 9.81).fn, t, rows)
     np.testing.assert_array_equal(a, b)
@@ -346,18 +349,18 @@ def test_navigation_block_is_bit_identical_for_a_seed_and_matches_the_step_api()
     assert not np.array_equal(a[:, 24:], c[:, 24:])
     assert len(NAV_OUT) == a.shape[1] and len(SIGNALS_IN) == rows.shape[1]
     # The same samples and estimates through SensorSuite.sample, NavigationEKF.step
-    # and the Estimate's flat form.
+    # and the Estimate's flat form, with the measurements held between samples.
     sensors = SensorConfig()
     suite = SensorSuite(sensors, 3)
     ekf = NavigationEKF(EkfConfig.from_sensors(sensors, gravity=9.81))
     held = [0.0] * 8
     for k, (tk, r) in enumerate(zip(t, rows, strict=True)):
-        m = suite.sample(tk, IdealSignals(r[0], r[1:4], r[4:7], r[7]))
+        m = suite.sample(tk, SensorSignals(r[0], r[1:4], r[4:7], r[7:10], r[10]))
         est = ekf.step(tk, m.imu, depth=m.depth, mag=m.mag)
         if m.depth is not None:
             held[0] = m.depth
         if m.mag is not None:
             held[1] = m.mag
         held[2:] = m.imu.accel.tolist() + m.imu.gyro.tolist()
-        assert a[k].tolist() == est.flat(0.0) + held
+        assert a[k].tolist() == est.flat(0.0).tolist() + held
     assert ekf.counts["depth"]["accepted"] > 0 and ekf.counts["tilt"]["accepted"] > 0

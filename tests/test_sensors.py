@@ -1,4 +1,5 @@
-"""Tests for estimation.sensors: configuration, noise statistics, seeding, ideal signals."""
+"""Tests for estimation.config and estimation.sensors: configuration, noise statistics, seeding,
+and the ideal signals the sensors read (satsta.plant.ideal_sensors)."""
 
 from __future__ import annotations
 
@@ -8,22 +9,18 @@ import re
 import numpy as np
 import pytest
 
-from estimation.sensors import (
+from estimation.config import (
     ACCEL_NOISE_DENSITY,
     GYRO_NOISE_DENSITY,
     DepthConfig,
-    DepthSensor,
-    IdealSignals,
-    Imu,
     ImuConfig,
-    Magnetometer,
     MagnetometerConfig,
     SensorConfig,
-    SensorSuite,
-    channel_seed,
-    ideal_signals,
 )
+from estimation.sensors import DepthSensor, Imu, Magnetometer, SensorSuite, channel_seed
+from satsta.config import ConfigError, Table
 from satsta.conventions import wrap_angle
+from satsta.plant import SensorSignals, ideal_sensors
 
 G = 9.81
 LEVEL_AT_REST = np.array([0.0, 0.0, -G])
@@ -41,6 +38,22 @@ def _series_inputs(n: int, rate: float = 100.0) -> dict[str, np.ndarray]:
         "angular_rate": np.stack([0.01 * np.cos(t), -0.02 * np.sin(t), 0.1 * np.ones(n)], axis=1),
         "heading": 0.1 * t,
     }
+
+
+def _signals(inputs: dict[str, np.ndarray], i: int) -> SensorSignals:
+    return SensorSignals(inputs["depth"][i], inputs["specific_force"][i],
+                         inputs["angular_rate"][i], np.zeros(3), inputs["heading"][i])
+
+
+def _imu_block(imu: Imu, f: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Consecutive samples: accel, gyro (n×3) and the true gyro bias of each."""
+    accel, gyro, bias = [], [], []
+    for fi, wi in zip(f, w, strict=True):
+        s = imu.measure(fi, wi)
+        accel.append(s.accel)
+        gyro.append(s.gyro)
+        bias.append(imu.last_gyro_bias)
+    return np.array(accel), np.array(gyro), np.array(bias)
 
 
 # ----------------------------------------------------------------- configuration
@@ -98,17 +111,26 @@ def test_from_mapping_reads_every_table() -> None:
     ],
 )
 def test_invalid_figures_raise_naming_the_key(mapping: dict, key: str) -> None:
-    with pytest.raises(ValueError, match=f"^{re.escape(key)}:"):
+    with pytest.raises(ConfigError, match=f"^sensors: .*key '{re.escape(key)}'"):
         SensorConfig.from_mapping(mapping)
 
 
+def test_a_scenario_table_names_its_file_and_bool_is_not_a_number() -> None:
+    table = Table({"sensors": {"imu": {"rate": True}}}, "my.toml").table("sensors")
+    with pytest.raises(ConfigError, match=r"^my\.toml: key 'sensors\.imu\.rate': expected a "
+                                          r"number, got True$"):
+        SensorConfig.from_table(table)
+
+
 def test_direct_construction_is_validated_too() -> None:
-    with pytest.raises(ValueError, match=r"^sensors\.depth\.noise:"):
+    with pytest.raises(ConfigError, match=r"^DepthConfig: key 'sensors\.depth\.noise'"):
         DepthConfig(noise=-1.0)
-    with pytest.raises(ValueError, match=r"^sensors\.imu\.rate:"):
+    with pytest.raises(ConfigError, match=r"^ImuConfig: key 'sensors\.imu\.rate'"):
         ImuConfig(rate=0.0)
-    with pytest.raises(ValueError, match=r"^sensors\.magnetometer\.rate:"):
+    with pytest.raises(ConfigError, match=r"key 'sensors\.magnetometer\.rate'"):
         SensorConfig(magnetometer=MagnetometerConfig(rate=150.0))
+    with pytest.raises(ConfigError, match=r"key 'sensors\.magnetometer\.hard_iron'"):
+        MagnetometerConfig(hard_iron=(0.8, 0.8))
 
 
 # ------------------------------------------------------------------------ seeding
@@ -134,13 +156,7 @@ def test_step_wise_and_block_sampling_are_bit_identical() -> None:
     block = SensorSuite(c, 3).sample_series(**inputs)
     suite = SensorSuite(c, 3)
     for i, t in enumerate(inputs["t"]):
-        sig = IdealSignals(
-            inputs["depth"][i],
-            inputs["specific_force"][i],
-            inputs["angular_rate"][i],
-            inputs["heading"][i],
-        )
-        m = suite.sample(t, sig)
+        m = suite.sample(t, _signals(inputs, i))
         ref = block.at(i)
         np.testing.assert_array_equal(m.imu.accel, ref.imu.accel)
         np.testing.assert_array_equal(m.imu.gyro, ref.imu.gyro)
@@ -180,33 +196,27 @@ def test_channel_seeds_depend_on_the_name_only() -> None:
 def test_noise_std_matches_the_configured_figures() -> None:
     n = 20000
     c = ImuConfig(gyro_bias_random_walk=0.0, accel_bias_random_walk=0.0, gyro_bias=(0.1, 0, 0))
-    imu = Imu(c, 1)
     ideal_f = np.tile(LEVEL_AT_REST, (n, 1))
     ideal_w = np.zeros((n, 3))
-    s = imu.measure_series(ideal_f, ideal_w)
+    accel, gyro, gyro_bias = _imu_block(Imu(c, 1), ideal_f, ideal_w)
     # Std-error of a sample σ is σ/√(2n) = 0.5 %; 3 % is six of them.
-    np.testing.assert_allclose((s.accel - ideal_f).std(axis=0), c.accel_sigma, rtol=0.03)
-    np.testing.assert_allclose(
-        (s.gyro - ideal_w - s.gyro_bias).std(axis=0), c.gyro_sigma, rtol=0.03
-    )
-    np.testing.assert_allclose(s.gyro.mean(axis=0), [0.1, 0.0, 0.0], atol=5 * c.gyro_sigma / 141)
-    depth = DepthSensor(DepthConfig(noise=0.015, offset=0.05), 2).measure_series(np.full(n, 1.0))
+    np.testing.assert_allclose((accel - ideal_f).std(axis=0), c.accel_sigma, rtol=0.03)
+    np.testing.assert_allclose((gyro - ideal_w - gyro_bias).std(axis=0), c.gyro_sigma, rtol=0.03)
+    np.testing.assert_allclose(gyro.mean(axis=0), [0.1, 0.0, 0.0], atol=5 * c.gyro_sigma / 141)
+    sensor = DepthSensor(DepthConfig(noise=0.015, offset=0.05), 2)
+    depth = np.array([sensor.measure(1.0) for _ in range(n)])
     assert (depth - 1.05).std() == pytest.approx(0.015, rel=0.03)
     assert depth.mean() == pytest.approx(1.05, abs=5 * 0.015 / math.sqrt(n))
-    mag_c = MagnetometerConfig(heading_noise=math.radians(2.0))
-    heading = Magnetometer(mag_c, 3).measure_series(np.full(n, 0.5))
+    mag = Magnetometer(MagnetometerConfig(heading_noise=math.radians(2.0)), 3)
+    heading = np.array([mag.measure(0.5) for _ in range(n)])
     assert (heading - 0.5).std() == pytest.approx(math.radians(2.0), rel=0.03)
 
 
 def test_bias_random_walk_variance_grows_linearly() -> None:
     walk, rate, runs, n = 2e-3, 100.0, 400, 1000
     c = ImuConfig(rate=rate, gyro_bias_random_walk=walk, gyro_bias=(0.05, 0.0, 0.0))
-    paths = np.stack(
-        [
-            Imu(c, k).measure_series(np.zeros((n, 3)), np.zeros((n, 3))).gyro_bias
-            for k in range(runs)
-        ]
-    )
+    paths = np.stack([_imu_block(Imu(c, k), np.zeros((n, 3)), np.zeros((n, 3)))[2]
+                      for k in range(runs)])
     assert np.all(paths[:, 0] == np.array([0.05, 0.0, 0.0]))  # the first sample has the constant
     for k in (50, 200, 999):
         var = (paths[:, k] - paths[:, 0]).var(axis=0)
@@ -216,18 +226,21 @@ def test_bias_random_walk_variance_grows_linearly() -> None:
 
 
 def test_quantisation_puts_readings_on_the_lsb_grid() -> None:
-    depth = DepthSensor(DepthConfig(resolution=2.4e-4), 1).measure_series(np.linspace(0, 1, 500))
+    sensor = DepthSensor(DepthConfig(resolution=2.4e-4), 1)
+    depth = np.array([sensor.measure(z) for z in np.linspace(0, 1, 500)])
     np.testing.assert_allclose(depth / 2.4e-4, np.round(depth / 2.4e-4), atol=1e-6)
+    assert len(np.unique(depth)) > 100  # on the grid, not stuck
     c = ImuConfig(gyro_resolution=1.3323e-4, accel_resolution=5.9855e-4)
-    s = Imu(c, 1).measure_series(np.tile(LEVEL_AT_REST, (200, 1)), np.zeros((200, 3)))
-    np.testing.assert_allclose(s.gyro / 1.3323e-4, np.round(s.gyro / 1.3323e-4), atol=1e-6)
-    np.testing.assert_allclose(s.accel / 5.9855e-4, np.round(s.accel / 5.9855e-4), atol=1e-6)
+    accel, gyro, _ = _imu_block(Imu(c, 1), np.tile(LEVEL_AT_REST, (200, 1)), np.zeros((200, 3)))
+    np.testing.assert_allclose(gyro / 1.3323e-4, np.round(gyro / 1.3323e-4), atol=1e-6)
+    np.testing.assert_allclose(accel / 5.9855e-4, np.round(accel / 5.9855e-4), atol=1e-6)
 
 
 def test_hard_iron_gives_the_one_cycle_heading_error() -> None:
     c = MagnetometerConfig(heading_noise=0.0, hard_iron=(0.0, 0.1))
     psi = np.array([0.0, math.pi / 2, math.pi, -math.pi / 2])
-    err = Magnetometer(c, 1).measure_series(psi) - psi
+    mag = Magnetometer(c, 1)
+    err = np.array([mag.measure(p) for p in psi]) - psi
     err = (err + math.pi) % (2 * math.pi) - math.pi
     # h_y shifts the heading by −atan(h_y) at ψ = 0, +atan(h_y) at ψ = π, and not at ±π/2.
     np.testing.assert_allclose(err, [-math.atan(0.1), 0.0, math.atan(0.1), 0.0], atol=1e-12)
@@ -241,18 +254,18 @@ def test_hard_iron_gives_the_one_cycle_heading_error() -> None:
 
 def test_specific_force_at_rest_is_the_reaction_to_gravity(leonard) -> None:
     zero = np.zeros(6)
-    s = ideal_signals(leonard, [0, 0, 1.0, 0, 0, 0.7], zero, zero)
+    s = ideal_sensors(leonard, [0, 0, 1.0, 0, 0, 0.7], zero, zero)
     np.testing.assert_allclose(s.specific_force, [0.0, 0.0, -leonard.gravity], atol=1e-15)
     assert s.depth == 1.0 and s.heading == 0.7
     # Rolled to starboard (φ > 0): the body's "up" leans to port, −y.
     phi = 0.3
-    s = ideal_signals(leonard, [0, 0, 0, phi, 0, 0], zero, zero)
+    s = ideal_sensors(leonard, [0, 0, 0, phi, 0, 0], zero, zero)
     g = leonard.gravity
     np.testing.assert_allclose(
         s.specific_force, [0.0, -g * math.sin(phi), -g * math.cos(phi)], atol=1e-14
     )
     # Nose up (θ > 0): the reading leans forward, +x.
-    s = ideal_signals(leonard, [0, 0, 0, 0, 0.2, 0], zero, zero)
+    s = ideal_sensors(leonard, [0, 0, 0, 0, 0.2, 0], zero, zero)
     assert s.specific_force[0] == pytest.approx(g * math.sin(0.2))
 
 
@@ -260,19 +273,30 @@ def test_specific_force_in_a_known_acceleration(leonard) -> None:
     g = leonard.gravity
     eta = np.zeros(6)
     # Sinking with 2 m/s² (z down): the vehicle feels lighter.
-    s = ideal_signals(leonard, eta, np.zeros(6), [0, 0, 2.0, 0, 0, 0])
+    s = ideal_sensors(leonard, eta, np.zeros(6), [0, 0, 2.0, 0, 0, 0])
     np.testing.assert_allclose(s.specific_force, [0, 0, 2.0 - g])
     # Free fall reads zero.
-    s = ideal_signals(leonard, eta, np.zeros(6), [0, 0, g, 0, 0, 0])
+    s = ideal_sensors(leonard, eta, np.zeros(6), [0, 0, g, 0, 0, 0])
     np.testing.assert_allclose(s.specific_force, 0.0, atol=1e-15)
     # Surging forward at 1 m/s² pushes the proof mass back: reads +1 along x.
-    s = ideal_signals(leonard, eta, np.zeros(6), [1.0, 0, 0, 0, 0, 0])
+    s = ideal_sensors(leonard, eta, np.zeros(6), [1.0, 0, 0, 0, 0, 0])
     np.testing.assert_allclose(s.specific_force, [1.0, 0, -g])
     # Turning to starboard (r > 0) at 1 m/s surge: centripetal acceleration u r to starboard.
     nu = np.array([1.0, 0, 0, 0, 0, 0.5])
-    s = ideal_signals(leonard, eta, nu, np.zeros(6))
+    s = ideal_sensors(leonard, eta, nu, np.zeros(6))
     np.testing.assert_allclose(s.specific_force, [0, 0.5, -g])
     np.testing.assert_array_equal(s.angular_rate, nu[3:])
+
+
+def test_ideal_sensors_defaults_are_the_plant_fmus(leonard) -> None:
+    """No lever arm and the FMU's default earth field [2e-5, 0, 4e-5] T when not given."""
+    eta = np.array([0.0, 0.0, 1.5, 0.1, -0.2, 0.4])
+    s = ideal_sensors(leonard, eta, np.zeros(6), np.zeros(6))
+    assert s.depth == 1.5
+    np.testing.assert_allclose(np.linalg.norm(s.magnetic_field), math.hypot(2e-5, 4e-5))
+    explicit = ideal_sensors(leonard, eta, np.zeros(6), np.zeros(6), np.zeros(3),
+                             np.array([2e-5, 0.0, 4e-5]))
+    np.testing.assert_array_equal(s.magnetic_field, explicit.magnetic_field)
 
 
 # ------------------------------------------------------------- drawn in chunks
@@ -297,8 +321,7 @@ def test_noise_is_each_channels_own_stream_in_order_across_chunks() -> None:
     for block in (1, 7, 300, 1, 1, 450, 3, 737):  # sums to n
         if block == 1:
             t = inputs["t"][i]
-            m = suite.sample(t, IdealSignals(inputs["depth"][i], inputs["specific_force"][i],
-                                             inputs["angular_rate"][i], inputs["heading"][i]))
+            m = suite.sample(t, _signals(inputs, i))
             accel.append(m.imu.accel[None])
             gyro.append(m.imu.gyro[None])
             depth.append([m.depth])
@@ -320,22 +343,6 @@ def test_noise_is_each_channels_own_stream_in_order_across_chunks() -> None:
     np.testing.assert_array_equal(
         np.concatenate(depth),
         inputs["depth"] + c.depth.noise * _stream(seed, "depth").standard_normal(n))
-    psi = inputs["heading"]
-    raw = (np.arctan2(np.sin(psi), np.cos(psi))
-           + c.magnetometer.heading_noise * _stream(seed, "magnetometer").standard_normal(n))
+    ideal = np.array([math.atan2(math.sin(p), math.cos(p)) for p in inputs["heading"]])
+    raw = ideal + c.magnetometer.heading_noise * _stream(seed, "magnetometer").standard_normal(n)
     np.testing.assert_array_equal(np.concatenate(mag), wrap_angle(raw))
-
-
-def test_sample_values_is_sample_without_the_objects() -> None:
-    c = SensorConfig.from_mapping({"depth": {"rate": 8.0, "resolution": 2.4e-4},
-                                   "imu": {"gyro_resolution": 1.3323e-4}})
-    inputs = _series_inputs(700)
-    a, b = SensorSuite(c, 4), SensorSuite(c, 4)
-    for i, t in enumerate(inputs["t"]):
-        f, w = inputs["specific_force"][i], inputs["angular_rate"][i]
-        m = a.sample(t, IdealSignals(inputs["depth"][i], f, w, inputs["heading"][i]))
-        accel, gyro, depth, mag = b.sample_values(t, float(inputs["depth"][i]), f.tolist(),
-                                                  w.tolist(), float(inputs["heading"][i]))
-        assert type(accel) is list and type(gyro) is list
-        assert accel == m.imu.accel.tolist() and gyro == m.imu.gyro.tolist()
-        assert depth == m.depth and mag == m.mag
