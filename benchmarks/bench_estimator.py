@@ -11,6 +11,10 @@ Run ``python benchmarks/bench_estimator.py`` (``--runs N`` timings per figure,
    (``time.process_time``, which a shared machine's other load disturbs
    less), and their ratio (target: the run with the estimator no slower than
    8× the run on truth); the nav block's cost per IMU step is the difference;
+   then, alternating with the run on truth too, filterpy's own ``predict`` and
+   ``update`` alone at the loop's rates (a predict per IMU step, three updates
+   every fifth: depth, heading, tilt) on fixed matrices, the part of the nav
+   block's cost that is filterpy's;
 3. where the time of one run with the estimator goes: the nav block (split into
    the sensor models, the filter's prediction and updates, filterpy's own
    predict and update inside them, the outputs and the block's own code)
@@ -38,6 +42,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import bench_ekf  # beside this file
+import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
 
 from cosim.navigation import NAV_OUT
@@ -96,6 +101,28 @@ def best_times(fns: list[Callable[[], Any]], runs: int) -> list[tuple[float, flo
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             best[i] = (min(best[i][0], wall), min(best[i][1], cpu))
     return best
+
+
+def filterpy_alone(steps: int) -> Callable[[], None]:
+    """filterpy's predict and update at the loop's rates, on fixed F, Q, H and R."""
+    rng = np.random.default_rng(0)
+    root = rng.normal(size=(11, 11))
+    p0 = 1e-3 * root @ root.T
+    kf = ExtendedKalmanFilter(dim_x=11, dim_z=1)
+    kf.x, kf.Q = np.zeros(11), 1e-8 * np.eye(11)
+    kf.F = np.eye(11) + 1e-3 * rng.normal(size=(11, 11))
+    h1, r1, z1 = np.eye(11)[:1], np.array([[1e-4]]), np.zeros(1)
+    h2, r2, z2 = rng.normal(size=(2, 11)), 1e-3 * np.eye(2), np.zeros(2)
+
+    def run() -> None:
+        for k in range(steps):
+            kf.P = p0
+            kf.predict()
+            if k % 5 == 0:
+                for h, r, z in ((h1, r1, z1), (h1, r1, z1), (h2, r2, z2)):
+                    kf.update(z, lambda _x, h=h: h, lambda x, h=h: h @ x, R=r)
+
+    return run
 
 
 def _record() -> list[str]:
@@ -206,6 +233,13 @@ def main(argv: list[str] | None = None) -> None:
           f"{1e6 * (t_ekf - t_truth) / n_nav:.1f} µs per IMU step (CPU time: "
           f"{1e6 * (c_ekf - c_truth) / n_nav:.1f} µs); the target leaves it "
           f"{1e6 * (TARGET_RATIO - 1.0) * t_truth / n_nav:.1f} µs")
+
+    floor, truth = best_times(
+        [filterpy_alone(n_nav), lambda: run_law(s, LAW, estimator="none")], args.runs)
+    c_floor, c_truth2 = floor[1], truth[1]
+    print(f"   filterpy alone:        CPU time {c_floor:.3f} s, {1e6 * c_floor / n_nav:.1f} µs per "
+          f"IMU step, {c_floor / c_truth2:.2f}x the run on truth (of the target's "
+          f"{TARGET_RATIO - 1.0:g}x for the nav block)")
 
     total, fmi, parts, calls = breakdown(args.runs)
     print(f"\n3. Where the time goes: one run with the estimator, timers around each call "

@@ -2,8 +2,8 @@
 
 The block runs at the IMU rate. At each step it takes the plant's ideal sensor
 signals at t (:class:`satsta.plant.SensorSignals`, which the AUVPlant FMU
-outputs), samples the sensors that are due,
-steps the filter, and outputs η̂, η̂̇ for the controller. x and y are not
+outputs), samples the sensors that are due, steps the filter, and outputs η̂,
+η̂̇ for the controller. x and y are not
 observable from these sensors: they are output as 0 (and their rates as 0), and
 a scenario that uses the filter must leave them uncontrolled, as the paper's
 experiments did. The plant's truth is never passed to the controller.
