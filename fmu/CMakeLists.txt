@@ -5,12 +5,18 @@
 set(FMU_WARNINGS -Wall -Wextra -Werror -pedantic)
 set(FMU_OUT "${CMAKE_BINARY_DIR}/fmus")
 
+set(VEHICLE_SOURCES vehicle/vehicle.c)
+set(VEHICLE_HEADERS vehicle/vehicle.h)
+
 function(add_fmu ID)
   cmake_parse_arguments(ARG "" "" "SOURCES;HEADERS" ${ARGN})
+  # Relative to fmu/: the paths in sources/ and in <SourceFiles>.
   set(model_sources ${ARG_SOURCES} fmi2/variables.c)
-  list(TRANSFORM model_sources PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/")
+  set(fmu_sources fmi2/fmi2_glue.c ${model_sources})
+  list(TRANSFORM model_sources PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/" OUTPUT_VARIABLE model_paths)
+  list(TRANSFORM fmu_sources PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/" OUTPUT_VARIABLE fmu_paths)
 
-  add_library(${ID} SHARED "${CMAKE_CURRENT_SOURCE_DIR}/fmi2/fmi2_glue.c" ${model_sources})
+  add_library(${ID} SHARED ${fmu_paths})
   set_target_properties(${ID} PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
   target_include_directories(${ID} PRIVATE "${FMI2_INCLUDE_DIR}")
   target_compile_options(${ID} PRIVATE ${FMU_WARNINGS})
@@ -19,18 +25,14 @@ function(add_fmu ID)
   target_link_libraries(${ID} PRIVATE m)
   target_link_options(${ID} PRIVATE -Wl,--no-undefined)
 
-  add_executable(${ID}_mdgen "${CMAKE_CURRENT_SOURCE_DIR}/fmi2/mdgen.c" ${model_sources})
+  add_executable(${ID}_mdgen "${CMAKE_CURRENT_SOURCE_DIR}/fmi2/mdgen.c" ${model_paths})
   target_compile_options(${ID}_mdgen PRIVATE ${FMU_WARNINGS})
   target_link_libraries(${ID}_mdgen PRIVATE m)
 
   set(stage "${CMAKE_CURRENT_BINARY_DIR}/${ID}")
   set(fmu_file "${FMU_OUT}/${ID}.fmu")
   set(copy_sources)
-  foreach(src IN LISTS ARG_SOURCES ARG_HEADERS)
-    list(APPEND copy_sources COMMAND ${CMAKE_COMMAND} -E copy
-         "${CMAKE_CURRENT_SOURCE_DIR}/${src}" "${stage}/sources/${src}")
-  endforeach()
-  foreach(src fmi2/fmi2_glue.c fmi2/model_interface.h fmi2/variables.c fmi2/variables.h)
+  foreach(src IN LISTS fmu_sources ARG_HEADERS ITEMS fmi2/model_interface.h fmi2/variables.h)
     list(APPEND copy_sources COMMAND ${CMAKE_COMMAND} -E copy
          "${CMAKE_CURRENT_SOURCE_DIR}/${src}" "${stage}/sources/${src}")
   endforeach()
@@ -38,7 +40,7 @@ function(add_fmu ID)
     OUTPUT "${stage}/modelDescription.xml"
     COMMAND ${CMAKE_COMMAND} -E rm -rf "${stage}"
     COMMAND ${CMAKE_COMMAND} -E make_directory "${stage}/binaries/linux64"
-    COMMAND $<TARGET_FILE:${ID}_mdgen> "${stage}/modelDescription.xml"
+    COMMAND $<TARGET_FILE:${ID}_mdgen> "${stage}/modelDescription.xml" ${fmu_sources}
     COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:${ID}> "${stage}/binaries/linux64/${ID}.so"
     ${copy_sources}
     DEPENDS ${ID} ${ID}_mdgen
@@ -58,9 +60,9 @@ function(add_fmu ID)
 endfunction()
 
 add_fmu(AUVController
-  SOURCES vehicle/vehicle.c controller/laws.c shared/vehicle_vars.c controller/controller_fmu.c
-  HEADERS vehicle/vehicle.h controller/laws.h shared/defaults.h shared/vehicle_vars.h)
+  SOURCES ${VEHICLE_SOURCES} controller/laws.c shared/vehicle_vars.c controller/controller_fmu.c
+  HEADERS ${VEHICLE_HEADERS} controller/laws.h shared/defaults.h shared/vehicle_vars.h)
 
 add_fmu(AUVPlant
-  SOURCES vehicle/vehicle.c plant/plant.c shared/vehicle_vars.c plant/plant_fmu.c
-  HEADERS vehicle/vehicle.h plant/plant.h shared/defaults.h shared/vehicle_vars.h)
+  SOURCES ${VEHICLE_SOURCES} plant/plant.c shared/vehicle_vars.c plant/plant_fmu.c
+  HEADERS ${VEHICLE_HEADERS} plant/plant.h shared/defaults.h shared/vehicle_vars.h)

@@ -94,16 +94,11 @@ static const VarInfo variables[] = {
 
 #define N_VARIABLES (sizeof variables / sizeof variables[0])
 
-static const char *const source_files[] = {"fmi2/fmi2_glue.c",   "fmi2/variables.c",
-                                           "vehicle/vehicle.c",  "controller/laws.c",
-                                           "shared/vehicle_vars.c", "controller/controller_fmu.c",
-                                           NULL};
-
 static const ModelInfo info = {
     "AUVController",
     "Sat-STA, STA, adaptive STA or PID tracking law for a 6-DOF underwater vehicle "
     "(Guerrero et al.), sampled at sample_period with zero-order hold",
-    0.05, 60.0, 1, source_files,
+    0.05, 60.0, 1,
 };
 
 const VarInfo *model_variables(size_t *count) {

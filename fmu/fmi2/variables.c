@@ -221,8 +221,8 @@ static void write_unknowns(FILE *out, const VarInfo *t, size_t n, int outputs) {
 }
 
 int vars_write_model_description(FILE *out, const VarInfo *t, size_t n, const ModelInfo *info,
-                                 const char *identifier, const char *guid,
-                                 const void *defaults) {
+                                 const char *identifier, const char *guid, const void *defaults,
+                                 const char *const *source_files) {
     fputs("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n", out);
     fputs("<fmiModelDescription fmiVersion=\"2.0\" modelName=\"", out);
     xml_text(out, info->model_name);
@@ -237,7 +237,7 @@ int vars_write_model_description(FILE *out, const VarInfo *t, size_t n, const Mo
             "    <SourceFiles>\n",
             identifier, info->can_get_and_set_state ? "true" : "false",
             info->can_get_and_set_state ? "true" : "false");
-    for (const char *const *f = info->source_files; f != NULL && *f != NULL; f++) {
+    for (const char *const *f = source_files; f != NULL && *f != NULL; f++) {
         fputs("      <File name=\"", out);
         xml_text(out, *f);
         fputs("\"/>\n", out);

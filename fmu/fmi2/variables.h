@@ -47,7 +47,6 @@ typedef struct {
     double default_step;     /* DefaultExperiment stepSize; <= 0 to omit */
     double default_stop;     /* DefaultExperiment stopTime; <= 0 to omit */
     int can_get_and_set_state;
-    const char *const *source_files; /* NULL-terminated: the C files of sources/ to compile */
 } ModelInfo;
 
 /* Provided by the adapter (hidden visibility, like the model_* functions). */
@@ -72,10 +71,13 @@ MODEL_API int vars_set_int(const VarInfo *t, size_t n, int type, void *m, unsign
 /* Write modelDescription.xml for the table; start values are read from
  * `defaults`, an instance after model_set_defaults. ModelStructure: every
  * output, with no direct feedthrough (the outputs of a CS step are computed in
- * doStep), and the initial unknowns (calculated outputs and parameters). */
+ * doStep), and the initial unknowns (calculated outputs and parameters).
+ * source_files (NULL-terminated) are the C files of sources/ to compile, for
+ * <SourceFiles>: the build that compiles them names them. */
 MODEL_API int vars_write_model_description(FILE *out, const VarInfo *t, size_t n,
                                            const ModelInfo *info, const char *identifier,
-                                           const char *guid, const void *defaults);
+                                           const char *guid, const void *defaults,
+                                           const char *const *source_files);
 
 /* Helper for adapter tables: six consecutive entries "NAME[1]".."NAME[6]" of
  * the double array FIELD of TYPE_, the first three with unit UL, the last three

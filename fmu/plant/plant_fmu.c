@@ -172,17 +172,12 @@ static const VarInfo variables[] = {
 
 #define N_VARIABLES (sizeof variables / sizeof variables[0])
 
-static const char *const source_files[] = {"fmi2/fmi2_glue.c",      "fmi2/variables.c",
-                                           "vehicle/vehicle.c",     "plant/plant.c",
-                                           "shared/vehicle_vars.c", "plant/plant_fmu.c",
-                                           NULL};
-
 static const ModelInfo info = {
     "AUVPlant",
     "6-DOF underwater vehicle (Fossen's model, eqs. (1)-(2)) with thruster allocation, force "
     "limits and lag, a water current and a payload on a rope, integrated with RK4; outputs the "
     "state and ideal sensor signals",
-    0.01, 60.0, 1, source_files,
+    0.01, 60.0, 1,
 };
 
 const VarInfo *model_variables(size_t *count) {
