@@ -5,8 +5,9 @@
 set(FMU_WARNINGS -Wall -Wextra -Werror -pedantic)
 set(FMU_OUT "${CMAKE_BINARY_DIR}/fmus")
 
-set(VEHICLE_SOURCES vehicle/vehicle.c)
-set(VEHICLE_HEADERS vehicle/vehicle.h)
+set(VEHICLE_SOURCES vehicle/params.c vehicle/linalg.c vehicle/kinematics.c vehicle/dynamics.c
+    vehicle/thrusters.c)
+set(VEHICLE_HEADERS vehicle/vehicle.h vehicle/vehicle_internal.h)
 
 function(add_fmu ID)
   cmake_parse_arguments(ARG "" "" "SOURCES;HEADERS" ${ARGN})

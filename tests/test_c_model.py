@@ -61,7 +61,7 @@ from satsta.vehicle import Thruster, Vehicle, VehicleError, load_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = [
-    ROOT / "fmu" / "vehicle" / "vehicle.c",
+    *sorted((ROOT / "fmu" / "vehicle").glob("*.c")),
     ROOT / "fmu" / "controller" / "laws.c",
     ROOT / "fmu" / "plant" / "plant.c",
 ]
