@@ -19,6 +19,7 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import math
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -310,7 +311,6 @@ SIGNATURES = {
     "vehicle_thruster_rate": (None, [_V, _D, _D, _D]),
     "vehicle_applied_wrench": (None, [_V, _D, _D]),
     "vehicle_wrap_angle": (_F, [_F]),
-    "vehicle_format_double": (None, [_F, _S, _Z]),
     "laws_law_from_name": (_INT, [_S]),
     "laws_gain_name": (_S, [_INT]),
     "laws_init": (_INT, [_V, _INT, _D, _I, _F, _V, _S, _Z]),
@@ -724,17 +724,38 @@ def test_wrap_angle_is_bit_exact(lib):
     assert math.isnan(lib.vehicle_wrap_angle(math.nan))
 
 
-def test_number_format_is_python_repr(lib):
-    buf = ctypes.create_string_buffer(64)
-    for x in [1.0, -1.0, 0.1, 100.0, 1e16, 1.5e-7, 123456789012345.6, 1e-4, 0.00012, 2.0 / 3,
-              -0.0, 9.81, 1e22, 5e-324, 1.7976931348623157e308, 20.0, math.nan, -math.inf]:
-        lib.vehicle_format_double(x, buf, 64)
-        assert buf.value.decode() == repr(x)
-
-
 # --------------------------------------------------------------------------- #
 # Validation and the pitch singularity
 # --------------------------------------------------------------------------- #
+
+# The C messages say what satsta's say, in their own words and number format: the
+# field, the reason and the offending value. These helpers check that content.
+_NUMBER = r"[-+]?(?:nan|inf|\d+(?:\.\d*)?(?:e[-+]?\d+)?)"
+AXES = ("x", "y", "z")
+DOFS = ("x", "y", "z", "phi", "theta", "psi")
+
+
+def complaint(py_message: str) -> str:
+    """The "field: reason" head of a satsta message, before the value it quotes."""
+    return re.split(r", (?:got|\|d\| =) ", py_message)[0]
+
+
+def number_after(marker: str, message: str) -> float:
+    """The number that follows ``marker`` in ``message``, read back as a float."""
+    m = re.search(re.escape(marker) + r"\s*(" + _NUMBER + ")", message)
+    assert m is not None, f"no number after {marker!r} in {message!r}"
+    return float(m.group(1))
+
+
+def numbers_in_brackets_after(marker: str, message: str) -> list[float]:
+    """The list "[a, b, ...]" that follows ``marker`` in ``message``, as floats."""
+    m = re.search(re.escape(marker) + r"\s*\[([^\]]*)\]", message)
+    assert m is not None, f"no list after {marker!r} in {message!r}"
+    return [float(x) for x in m.group(1).split(",")]
+
+
+def same_number(a: float, b: float) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or a == b
 
 
 def _bad(d: dict, key: str, value) -> dict:
@@ -747,42 +768,55 @@ def _bad(d: dict, key: str, value) -> dict:
     return d
 
 
+# (field, bad value, where the message quotes the offending value, that value, the
+# element it names); None where the complaint has no single offending value.
 BAD_VEHICLES = [
-    ("mass", -1.0),
-    ("mass", math.nan),
-    ("inertia", np.array([[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])),
-    ("inertia", np.diag([1.0, -2.0, 1.0])),
-    ("inertia", np.diag([1.0, math.nan, 1.0])),
-    ("r_g", np.array([0.0, math.inf, 0.0])),
-    ("r_b", np.array([math.nan, 0.0, 0.0])),
-    ("gravity", -9.81),
-    ("buoyancy", math.nan),
-    ("added_mass", np.array([-40.0, 0, 0, 0, 0, 0])),
-    ("added_mass", np.array([0.0, 0, 0, 0, 0, math.nan])),
-    ("linear_damping", np.array([1.0, 1.0, -0.5, 1.0, 1.0, 1.0])),
-    ("quadratic_damping", np.array([1.0, 1.0, 1.0, 1.0, 1.0, -1e-3])),
-    ("thruster.0.direction", np.array([2.0, 0.0, 0.0])),
-    ("thruster.2.direction", np.array([0.0, 1.0 + 1e-8, 0.0])),
-    ("thruster.1.direction", np.array([0.0, math.nan, 0.0])),
-    ("thruster.1.position", np.array([0.0, 0.0, math.inf])),
-    ("thruster.3.f_min", 20.0),
-    ("thruster.3.f_max", math.nan),
-    ("thruster.4.f_min", math.nan),
-    ("thruster.5.time_constant", -0.1),
-    ("thruster.5.time_constant", math.inf),
+    ("mass", -1.0, "got", -1.0, None),
+    ("mass", math.nan, "got", math.nan, None),
+    ("inertia", np.array([[1.0, 0.1, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+     "I_xy =", 0.1, None),
+    ("inertia", np.diag([1.0, -2.0, 1.0]), None, None, None),
+    ("inertia", np.diag([1.0, math.nan, 1.0]), "got", math.nan, "I_yy"),
+    ("r_g", np.array([0.0, math.inf, 0.0]), "got", math.inf, "y"),
+    ("r_b", np.array([math.nan, 0.0, 0.0]), "got", math.nan, "x"),
+    ("gravity", -9.81, "got", -9.81, None),
+    ("buoyancy", math.nan, "got", math.nan, None),
+    ("added_mass", np.array([-40.0, 0, 0, 0, 0, 0]), None, None, None),
+    ("added_mass", np.array([0.0, 0, 0, 0, 0, math.nan]), "got", math.nan, "psi"),
+    ("linear_damping", np.array([1.0, 1.0, -0.5, 1.0, 1.0, 1.0]), "got", -0.5, "z"),
+    ("quadratic_damping", np.array([1.0, 1.0, 1.0, 1.0, 1.0, -1e-3]), "got", -1e-3, "psi"),
+    ("thruster.0.direction", np.array([2.0, 0.0, 0.0]), "|d| =", 2.0, None),
+    ("thruster.2.direction", np.array([0.0, 1.0 + 1e-8, 0.0]), "|d| =", 1.0 + 1e-8, None),
+    ("thruster.1.direction", np.array([0.0, math.nan, 0.0]), "got", math.nan, "y"),
+    ("thruster.1.position", np.array([0.0, 0.0, math.inf]), "got", math.inf, "z"),
+    ("thruster.3.f_min", 20.0, "got", 20.0, None),
+    ("thruster.3.f_max", math.nan, "got", math.nan, None),
+    ("thruster.4.f_min", math.nan, "got", math.nan, None),
+    ("thruster.5.time_constant", -0.1, "got", -0.1, None),
+    ("thruster.5.time_constant", math.inf, "got", math.inf, None),
 ]
 
 
-@pytest.mark.parametrize(("key", "value"), BAD_VEHICLES, ids=[k for k, _ in BAD_VEHICLES])
-def test_validation_messages_match_python(lib, leonard, key, value):
+@pytest.mark.parametrize(("key", "value", "marker", "offending", "element"), BAD_VEHICLES,
+                         ids=[row[0] for row in BAD_VEHICLES])
+def test_validation_messages_name_field_reason_and_value(lib, leonard, key, value, marker,
+                                                         offending, element):
     d = _bad(vehicle_data(leonard), key, value)
     with pytest.raises(VehicleError) as exc:
         py_vehicle(d)
     msg = Msg()
     assert lib.vehicle_validate(c_params(lib, d), msg.buf, 512) != 0
-    field = key.split(".")[-1]
-    assert field in str(msg)
-    assert str(msg) == str(exc.value)
+    c = str(msg)
+    assert key.split(".")[-1] in c
+    assert complaint(str(exc.value)) in c  # the field (thrusters with their name), the reason
+    if marker is not None:
+        got = number_after(marker, c)
+        if key.endswith("direction") and math.isfinite(offending):
+            assert got == pytest.approx(offending, rel=1e-15)  # a norm, computed in C
+        else:
+            assert same_number(got, offending), c
+    if element is not None:
+        assert c.endswith(f"for {element}"), c
 
 
 def test_validation_of_thruster_set(lib, leonard):
@@ -794,14 +828,17 @@ def test_validation_of_thruster_set(lib, leonard):
         py_vehicle(d)
     msg = Msg()
     assert lib.vehicle_validate(c_params(lib, d), msg.buf, 512) != 0
-    assert str(msg) == str(exc.value)
+    assert complaint(str(exc.value)) in str(msg)
     assert "rank-deficient" in str(msg)
+    actuated = [n for n, a in zip(DOFS, d["actuated"], strict=True) if a]
+    assert all(f"'{n}'" in str(msg) for n in actuated)  # the DOFs it must actuate
     # no thrusters at all
     d = {**vehicle_data(leonard), "thrusters": []}
     with pytest.raises(VehicleError) as exc:
         py_vehicle(d)
     assert lib.vehicle_validate(c_params(lib, d), msg.buf, 512) != 0
-    assert str(msg) == str(exc.value)
+    assert complaint(str(exc.value)) in str(msg)
+    assert str(msg).startswith("thruster: at least one")
     # more than VEH_MAX_THRUSTERS, and actuated flags that are not 0/1
     d = vehicle_data(leonard)
     d["thrusters"] = d["thrusters"] * 3
@@ -827,7 +864,9 @@ def test_pitch_singularity_is_an_error_not_nan(lib, leonard, gains, theta):
         check_pitch(theta)
     msg = Msg()
     assert lib.vehicle_check_pitch(theta, msg.buf, 512) != 0
-    assert str(msg) == str(exc.value)
+    reason = "|theta| must stay below pi/2 - 0.001"
+    assert reason in str(exc.value) and reason in str(msg)
+    assert same_number(number_after("theta =", str(msg)), theta)
     out = np.full(36, 7.0)
     assert lib.vehicle_jacobian(dp(eta), dp(out)) != 0
     assert lib.vehicle_jacobian_inv(dp(eta), dp(out)) != 0
@@ -916,7 +955,8 @@ BAD_GAINS = [
 
 
 @pytest.mark.parametrize(("law", "name", "dof", "value", "mask"), BAD_GAINS)
-def test_gain_validation_messages_match_python(lib, leonard, gains, law, name, dof, value, mask):
+def test_gain_validation_messages_name_gain_reason_and_value(lib, leonard, gains, law, name,
+                                                             dof, value, mask):
     arr = np.array(getattr(gains[law], name), float)
     arr[dof] = value
     bad = dataclasses.replace(gains[law], **{name: arr})
@@ -924,8 +964,14 @@ def test_gain_validation_messages_match_python(lib, leonard, gains, law, name, d
         Controller(law, bad, leonard, mask, PERIOD)
     _, rc, msg = c_controller(lib, law, bad, c_model(lib, leonard), mask)
     assert rc != 0
-    assert f"{law}.{name}" in msg
-    assert msg == str(exc.value)
+    assert msg.startswith(f"{law}.{name}: ")
+    assert complaint(str(exc.value)) in msg
+    assert f"(DOF index [{dof}])" in msg
+    if math.isfinite(value):
+        assert f"(DOF index [{dof}])" in str(exc.value)
+        assert numbers_in_brackets_after("got", msg) == [value]
+    else:
+        assert same_number(number_after("got", msg), value)
 
 
 def test_gains_on_uncontrolled_dofs_are_not_checked(lib, leonard, gains):
@@ -944,7 +990,8 @@ def test_period_and_law_validation(lib, leonard, gains):
         with pytest.raises(GainError) as exc:
             Controller("sta", gains["sta"], leonard, ALL, period)
         _, rc, msg = c_controller(lib, "sta", gains["sta"], model, ALL, period)
-        assert rc != 0 and msg == str(exc.value)
+        assert rc != 0 and complaint(str(exc.value)) in msg
+        assert msg.startswith("period: ") and same_number(number_after("got", msg), period)
     ctrl = ctypes.create_string_buffer(lib.th_sizeof_controller())
     m = Msg()
     g = dp(c_gains(gains["sta"]))

@@ -101,32 +101,32 @@ int laws_check_gains(int law, const LawGains *gains, const int mask[6], char *ms
         const double *arr = gains->value[ids[k]];
         /* Every gain of sat-sta, sta and asta must be positive; the PID's >= 0. */
         const int positive = (law != LAW_PID);
-        char list[300], dofs[40];
-        size_t used = 0;
+        char dofs[40], values[200];
+        size_t used = 0, used_values = 0;
         int bad = 0;
         for (i = 0; i < 6; ++i) {
             if (!isfinite(arr[i])) {
-                vehicle_message(msg, n, "%s.%s: expected 6 finite values", LAW_NAMES[law],
-                        GAIN_NAMES[ids[k]]);
+                vehicle_message(msg, n,
+                        "%s.%s: expected 6 finite values, got %g (DOF index [%d])",
+                        LAW_NAMES[law], GAIN_NAMES[ids[k]], arr[i], i);
                 return LAW_ERR_GAIN;
             }
         }
-        dofs[0] = '\0';
+        dofs[0] = values[0] = '\0';
         for (i = 0; i < 6; ++i) {
             const int is_bad = positive ? (arr[i] <= 0.0) : (arr[i] < 0.0);
             if (is_bad && mask[i]) {
-                int w = snprintf(dofs + used, sizeof dofs - used, "%s%d", bad ? ", " : "", i);
-                if (w > 0 && (size_t)w < sizeof dofs - used) {
-                    used += (size_t)w;
-                }
+                vehicle_append(dofs, sizeof dofs, &used, "%s%d", bad ? ", " : "", i);
+                vehicle_append(values, sizeof values, &used_values, "%s%.17g", bad ? ", " : "",
+                               arr[i]);
                 bad = 1;
             }
         }
         if (bad) {
-            vehicle_format_list(arr, 6, list, sizeof list);
-            vehicle_message(msg, n, "%s.%s: must be %s on the controlled DOFs, got %s (DOF index [%s])",
+            vehicle_message(msg, n,
+                    "%s.%s: must be %s on the controlled DOFs, got [%s] (DOF index [%s])",
                     LAW_NAMES[law], GAIN_NAMES[ids[k]], positive ? "positive" : "non-negative",
-                    list, dofs);
+                    values, dofs);
             return LAW_ERR_GAIN;
         }
     }
@@ -149,7 +149,6 @@ void laws_reset(LawController *c)
 int laws_init(LawController *c, int law, const LawGains *gains, const int mask[6],
               double period, const VehicleModel *estimate, char *msg, size_t n)
 {
-    char num[40];
     int i;
 
     if (law < 0 || law >= LAW_COUNT) {
@@ -163,8 +162,7 @@ int laws_init(LawController *c, int law, const LawGains *gains, const int mask[6
         }
     }
     if (!(isfinite(period) && period > 0.0)) {
-        vehicle_format_double(period, num, sizeof num);
-        vehicle_message(msg, n, "period: must be positive and finite, got %s", num);
+        vehicle_message(msg, n, "period: must be positive and finite, got %.17g", period);
         return LAW_ERR_GAIN;
     }
     if (laws_check_gains(law, gains, mask, msg, n) != LAW_OK) {
@@ -263,9 +261,7 @@ static int check_input(const char *name, const double x[6], char *msg, size_t n)
     int i;
     for (i = 0; i < 6; ++i) {
         if (!isfinite(x[i])) {
-            char num[40];
-            vehicle_format_double(x[i], num, sizeof num);
-            vehicle_message(msg, n, "%s[%d]: must be finite, got %s", name, i, num);
+            vehicle_message(msg, n, "%s[%d]: must be finite, got %g", name, i, x[i]);
             return 0;
         }
     }

@@ -289,38 +289,33 @@ int plant_advance(Plant *pl, const double *f_cmd, const double w[6], const Plant
     const VehicleModel *v = &pl->vehicle;
     const int nt = v->p.n_thrusters;
     double x[VEH_MAX_STATE], h_last;
-    char name[16], num[40], num2[40];
+    char name[16];
     long n_whole, n_steps, k;
     int i, bad, rc;
 
     for (i = 0; i < nt; ++i) {
         if (!isfinite(f_cmd[i])) {
-            vehicle_format_double(f_cmd[i], num, sizeof num);
-            vehicle_message(msg, n, "f_cmd[%d]: must be finite, got %s", i, num);
+            vehicle_message(msg, n, "f_cmd[%d]: must be finite, got %g", i, f_cmd[i]);
             return PLANT_ERR_ARG;
         }
     }
     for (i = 0; i < 6; ++i) {
         if (!isfinite(w[i])) {
-            vehicle_format_double(w[i], num, sizeof num);
-            vehicle_message(msg, n, "w[%d]: must be finite, got %s", i, num);
+            vehicle_message(msg, n, "w[%d]: must be finite, got %g", i, w[i]);
             return PLANT_ERR_ARG;
         }
     }
     for (i = 0; env != NULL && i < 3; ++i) {
         if (!isfinite(env->current[i])) {
-            vehicle_format_double(env->current[i], num, sizeof num);
-            vehicle_message(msg, n, "current[%d]: must be finite, got %s", i, num);
+            vehicle_message(msg, n, "current[%d]: must be finite, got %g", i, env->current[i]);
             return PLANT_ERR_ARG;
         }
     }
     if (plant_substeps(h_comm, h_internal, &n_whole, &h_last) != PLANT_OK) {
-        vehicle_format_double(h_comm, num, sizeof num);
-        vehicle_format_double(h_internal, num2, sizeof num2);
         vehicle_message(msg, n,
                 "step: need a finite h_comm >= 0 and a finite h_internal > 0 with at most %ld "
-                "substeps, got h_comm = %s s, h_internal = %s s",
-                PLANT_MAX_SUBSTEPS, num, num2);
+                "substeps, got h_comm = %.17g s, h_internal = %.17g s",
+                PLANT_MAX_SUBSTEPS, h_comm, h_internal);
         return PLANT_ERR_ARG;
     }
     memcpy(x, pl->x, sizeof(double) * (size_t)pl->n_state);
@@ -335,12 +330,11 @@ int plant_advance(Plant *pl, const double *f_cmd, const double w[6], const Plant
         const double dt = (k < n_whole) ? h_internal : h_last;
         rc = plant_rk4_step(v, x, f_cmd, w, env, dt, x);
         if (rc != PLANT_OK) {
-            vehicle_format_double(x[4], num, sizeof num);
             vehicle_message(msg, n,
                     "eta[4] (theta): an RK4 stage of substep %ld reached |theta| >= pi/2 - 0.001 "
-                    "(Assumption 1; J(eta) is singular at +-pi/2); theta = %s rad at the start "
+                    "(Assumption 1; J(eta) is singular at +-pi/2); theta = %.17g rad at the start "
                     "of the substep",
-                    k, num);
+                    k, x[4]);
             return PLANT_ERR_PITCH;
         }
         bad = first_non_finite(x, pl->n_state);

@@ -215,9 +215,7 @@ const char *model_variable_name(int type, unsigned vr) {
 
 static int check_non_negative(const char *name, double x, char *msg, size_t n) {
     if (!(isfinite(x) && x >= 0.0)) {
-        char num[40];
-        vehicle_format_double(x, num, sizeof num);
-        snprintf(msg, n, "%s: must be finite and non-negative, got %s", name, num);
+        snprintf(msg, n, "%s: must be finite and non-negative, got %.17g", name, x);
         return 1;
     }
     return 0;
@@ -229,10 +227,10 @@ static int check_parameters(const PlantFmu *m, char *msg, size_t n) {
                                         "floor_depth", "payload_transition", "water_density"};
     const double values[] = {m->payload_mass,  m->payload_volume,     m->rope_length,
                              m->floor_depth,   m->payload_transition, m->water_density};
-    char num[40], why[200];
+    char why[200];
     if (!(isfinite(m->internal_step) && m->internal_step > 0.0)) {
-        vehicle_format_double(m->internal_step, num, sizeof num);
-        snprintf(msg, n, "internal_step: must be positive and finite, got %s s", num);
+        snprintf(msg, n, "internal_step: must be positive and finite, got %.17g s",
+                 m->internal_step);
         return 1;
     }
     if (m->allocation != VEH_ALLOC_SCALE && m->allocation != VEH_ALLOC_CLIP) {
@@ -243,8 +241,8 @@ static int check_parameters(const PlantFmu *m, char *msg, size_t n) {
         if (check_non_negative(names[i], values[i], msg, n)) return 1;
     }
     if (!(m->payload_transition > 0.0)) {
-        vehicle_format_double(m->payload_transition, num, sizeof num);
-        snprintf(msg, n, "payload_transition: must be positive, got %s m", num);
+        snprintf(msg, n, "payload_transition: must be positive, got %.17g m",
+                 m->payload_transition);
         return 1;
     }
     /* The glue lets no non-finite Real in; these checks keep the adapter safe on its own. */
@@ -449,7 +447,8 @@ int model_do_step(ModelData *m, double t, double h, char *msg, size_t n) {
     const int nt = v->p.n_thrusters;
     const double theta0 = m->plant.x[4];
     double f_cmd[VEH_MAX_THRUSTERS] = {0.0};
-    char inner[400], num[40];
+    const double *tc = m->tau_cmd;
+    char inner[400];
     int i, rc;
 
     (void)t;
@@ -459,11 +458,10 @@ int model_do_step(ModelData *m, double t, double h, char *msg, size_t n) {
     }
     for (i = 0; i < nt; i++) {
         if (!isfinite(f_cmd[i])) {
-            vehicle_format_list(m->tau_cmd, 6, inner, sizeof inner);
             snprintf(msg, n,
-                     "tau_cmd: the allocation of tau_cmd = %s gives a non-finite force for "
-                     "thruster[%d]",
-                     inner, i + 1);
+                     "tau_cmd: the allocation of tau_cmd = [%g, %g, %g, %g, %g, %g] gives a "
+                     "non-finite force for thruster[%d]",
+                     tc[0], tc[1], tc[2], tc[3], tc[4], tc[5], i + 1);
             return 1;
         }
     }
@@ -472,11 +470,10 @@ int model_do_step(ModelData *m, double t, double h, char *msg, size_t n) {
     rc = plant_advance(&m->plant, f_cmd, m->w_ext, &m->env, h, m->internal_step, inner,
                        sizeof inner);
     if (rc == PLANT_ERR_PITCH) {
-        vehicle_format_double(theta0, num, sizeof num);
         snprintf(msg, n,
                  "eta[5] (theta): |theta| reached pi/2 - 0.001 within the step (Assumption 1; "
-                 "J(eta) is singular at +-pi/2); theta = %s rad at its start",
-                 num);
+                 "J(eta) is singular at +-pi/2); theta = %.17g rad at its start",
+                 theta0);
         return 1;
     }
     if (rc == PLANT_ERR_DIVERGED) {
@@ -497,11 +494,10 @@ int model_do_step(ModelData *m, double t, double h, char *msg, size_t n) {
         return 1;
     }
     if (rc != PLANT_OK) {
-        vehicle_format_double(m->plant.x[4], num, sizeof num);
         snprintf(msg, n,
-                 "eta[5] (theta) = %s rad at the end of the step: |theta| must stay below "
+                 "eta[5] (theta) = %.17g rad at the end of the step: |theta| must stay below "
                  "pi/2 - 0.001 (Assumption 1; J(eta) is singular at +-pi/2)",
-                 num);
+                 m->plant.x[4]);
         return 1;
     }
     return 0;

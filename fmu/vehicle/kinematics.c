@@ -9,13 +9,11 @@
 
 int vehicle_check_pitch(double theta, char *msg, size_t n)
 {
-    char num[40];
     if (!(fabs(theta) < 0.5 * VEH_PI - VEH_PITCH_MARGIN)) {
-        vehicle_format_double(theta, num, sizeof num);
         vehicle_message(msg, n,
-                "theta = %s rad: |theta| must stay below pi/2 - 0.001 "
+                "theta = %.17g rad: |theta| must stay below pi/2 - 0.001 "
                 "(Assumption 1; J(eta) is singular at +-pi/2)",
-                num);
+                theta);
         return VEH_ERR_PITCH;
     }
     return VEH_OK;

@@ -8,9 +8,9 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
+static const char *const AXIS_NAMES[3] = {"x", "y", "z"};
 static const char *const DOF_NAMES[6] = {"x", "y", "z", "phi", "theta", "psi"};
 
 void vehicle_message(char *msg, size_t n, const char *fmt, ...)
@@ -24,148 +24,44 @@ void vehicle_message(char *msg, size_t n, const char *fmt, ...)
     va_end(ap);
 }
 
-void vehicle_format_double(double x, char *buf, size_t n)
+void vehicle_append(char *buf, size_t n, size_t *used, const char *fmt, ...)
 {
-    char tmp[40];
-    char digits[24];
-    char out[64];
-    const char *s;
-    int p, nd = 0, exp10, pos = 0, k;
-
-    if (buf == NULL || n == 0) {
-        return;
-    }
-    if (isnan(x)) {
-        snprintf(buf, n, "nan");
-        return;
-    }
-    if (isinf(x)) {
-        snprintf(buf, n, "%s", x > 0 ? "inf" : "-inf");
-        return;
-    }
-    if (x == 0.0) {
-        snprintf(buf, n, "%s", signbit(x) ? "-0.0" : "0.0");
-        return;
-    }
-    /* The shortest correctly rounded digit string that reads back as x. */
-    for (p = 1; p <= 17; ++p) {
-        snprintf(tmp, sizeof tmp, "%.*e", p - 1, x);
-        if (strtod(tmp, NULL) == x) {
-            break;
-        }
-    }
-    s = tmp;
-    if (*s == '-') {
-        out[pos++] = '-';
-        ++s;
-    }
-    while (*s != '\0' && *s != 'e' && *s != 'E') {
-        if (*s >= '0' && *s <= '9' && nd < (int)sizeof digits - 1) {
-            digits[nd++] = *s;
-        }
-        ++s;
-    }
-    exp10 = (*s != '\0') ? atoi(s + 1) : 0;
-    while (nd > 1 && digits[nd - 1] == '0') {
-        --nd;
-    }
-    /* Python's repr: scientific when the exponent is < -4 or >= 16. */
-    if (exp10 < -4 || exp10 >= 16) {
-        out[pos++] = digits[0];
-        if (nd > 1) {
-            out[pos++] = '.';
-            for (k = 1; k < nd; ++k) {
-                out[pos++] = digits[k];
-            }
-        }
-        pos += snprintf(out + pos, sizeof out - (size_t)pos, "e%c%02d", exp10 < 0 ? '-' : '+',
-                        exp10 < 0 ? -exp10 : exp10);
-    } else if (exp10 >= 0) {
-        for (k = 0; k <= exp10; ++k) {
-            out[pos++] = k < nd ? digits[k] : '0';
-        }
-        out[pos++] = '.';
-        if (nd > exp10 + 1) {
-            for (k = exp10 + 1; k < nd; ++k) {
-                out[pos++] = digits[k];
-            }
-        } else {
-            out[pos++] = '0';
-        }
-    } else {
-        out[pos++] = '0';
-        out[pos++] = '.';
-        for (k = 0; k < -exp10 - 1; ++k) {
-            out[pos++] = '0';
-        }
-        for (k = 0; k < nd; ++k) {
-            out[pos++] = digits[k];
-        }
-    }
-    out[pos] = '\0';
-    snprintf(buf, n, "%s", out);
-}
-
-/* Append text to buf (capacity n, *used characters so far); stops when full. */
-static void append(char *buf, size_t n, size_t *used, const char *text)
-{
+    va_list ap;
     int w;
     if (*used >= n) {
         return;
     }
-    w = snprintf(buf + *used, n - *used, "%s", text);
+    va_start(ap, fmt);
+    w = vsnprintf(buf + *used, n - *used, fmt, ap);
+    va_end(ap);
     if (w > 0) {
         *used += (size_t)w < n - *used ? (size_t)w : n - *used - 1;
     }
 }
 
-void vehicle_format_list(const double *x, int count, char *buf, size_t n)
-{
-    char num[40];
-    size_t used = 0;
-    int i;
-    if (buf == NULL || n == 0) {
-        return;
-    }
-    buf[0] = '\0';
-    append(buf, n, &used, "[");
-    for (i = 0; i < count; ++i) {
-        if (i > 0) {
-            append(buf, n, &used, ", ");
-        }
-        vehicle_format_double(x[i], num, sizeof num);
-        append(buf, n, &used, num);
-    }
-    append(buf, n, &used, "]");
-}
-
-/* A 3x3 matrix as a nested Python list, "[[1.0, 0.0, 0.0], [...], [...]]". */
-static void format_mat3(const double m[3][3], char *buf, size_t n)
-{
-    char r0[80], r1[80], r2[80];
-    vehicle_format_list(m[0], 3, r0, sizeof r0);
-    vehicle_format_list(m[1], 3, r1, sizeof r1);
-    vehicle_format_list(m[2], 3, r2, sizeof r2);
-    snprintf(buf, n, "[%s, %s, %s]", r0, r1, r2);
-}
-
-static int all_finite(const double *x, int count)
+/* The index of the first element of x that is not finite, or -1. */
+static int first_non_finite(const double *x, int count)
 {
     int i;
     for (i = 0; i < count; ++i) {
         if (!isfinite(x[i])) {
-            return 0;
+            return i;
         }
     }
-    return 1;
+    return -1;
+}
+
+/* Element i of a 3-vector (a body axis) or a 6-vector (a DOF) by name: the FMU
+ * variables count from 1 and satsta from 0, so an index would be ambiguous. */
+static const char *element_name(int count, int i)
+{
+    return count == 6 ? DOF_NAMES[i] : AXIS_NAMES[i];
 }
 
 static int finite_scalar(const char *where, double x, char *msg, size_t n)
 {
-    char num[40];
     if (!isfinite(x)) {
-        vehicle_format_double(x, num, sizeof num);
-        vehicle_message(msg, n, "%s: must be finite, got %s", where, num);
+        vehicle_message(msg, n, "%s: must be finite, got %g", where, x);
         return 0;
     }
     return 1;
@@ -173,10 +69,10 @@ static int finite_scalar(const char *where, double x, char *msg, size_t n)
 
 static int finite_vector(const char *where, const double *x, int count, char *msg, size_t n)
 {
-    char list[256];
-    if (!all_finite(x, count)) {
-        vehicle_format_list(x, count, list, sizeof list);
-        vehicle_message(msg, n, "%s: must be finite, got %s", where, list);
+    const int i = first_non_finite(x, count);
+    if (i >= 0) {
+        vehicle_message(msg, n, "%s: must be finite, got %g for %s", where, x[i],
+                        element_name(count, i));
         return 0;
     }
     return 1;
@@ -188,7 +84,7 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
     const double nonneg_vals[2] = {p->gravity, p->buoyancy};
     const char *const vec_keys[3] = {"added_mass", "linear_damping", "quadratic_damping"};
     const double *const vec_vals[3] = {p->added_mass, p->linear_damping, p->quadratic_damping};
-    char num[40], num2[40], list[300], where[VEH_NAME_LEN + 40], field[VEH_NAME_LEN + 60];
+    char list[300], where[VEH_NAME_LEN + 40], field[VEH_NAME_LEN + 60];
     double m_total[6][6], m_sym[36], b[6][VEH_MAX_THRUSTERS], big = 0.0, atol;
     int i, j, k, rank, n_act = 0;
 
@@ -196,13 +92,13 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
         return VEH_ERR_PARAM;
     }
     if (p->mass <= 0.0) {
-        vehicle_format_double(p->mass, num, sizeof num);
-        vehicle_message(msg, n, "mass: must be positive, got %s", num);
+        vehicle_message(msg, n, "mass: must be positive, got %.17g", p->mass);
         return VEH_ERR_PARAM;
     }
-    if (!all_finite(&p->inertia[0][0], 9)) {
-        format_mat3(p->inertia, list, sizeof list);
-        vehicle_message(msg, n, "inertia: must be finite, got %s", list);
+    k = first_non_finite(&p->inertia[0][0], 9);
+    if (k >= 0) {
+        vehicle_message(msg, n, "inertia: must be finite, got %g for I_%s%s",
+                        p->inertia[k / 3][k % 3], AXIS_NAMES[k / 3], AXIS_NAMES[k % 3]);
         return VEH_ERR_PARAM;
     }
     for (i = 0; i < 3; ++i) {
@@ -216,7 +112,10 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
     for (i = 0; i < 3; ++i) {
         for (j = 0; j < 3; ++j) {
             if (!(fabs(p->inertia[i][j] - p->inertia[j][i]) <= atol)) {
-                vehicle_message(msg, n, "inertia: must be symmetric");
+                vehicle_message(msg, n,
+                                "inertia: must be symmetric, got I_%s%s = %.17g and I_%s%s = %.17g",
+                                AXIS_NAMES[i], AXIS_NAMES[j], p->inertia[i][j], AXIS_NAMES[j],
+                                AXIS_NAMES[i], p->inertia[j][i]);
                 return VEH_ERR_PARAM;
             }
         }
@@ -233,8 +132,8 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
             return VEH_ERR_PARAM;
         }
         if (nonneg_vals[k] < 0.0) {
-            vehicle_format_double(nonneg_vals[k], num, sizeof num);
-            vehicle_message(msg, n, "%s: must be non-negative, got %s", nonneg_keys[k], num);
+            vehicle_message(msg, n, "%s: must be non-negative, got %.17g", nonneg_keys[k],
+                            nonneg_vals[k]);
             return VEH_ERR_PARAM;
         }
     }
@@ -245,9 +144,9 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
         if (k > 0) {
             for (i = 0; i < 6; ++i) {
                 if (vec_vals[k][i] < 0.0) {
-                    vehicle_format_list(vec_vals[k], 6, list, sizeof list);
-                    vehicle_message(msg, n, "%s: must be non-negative (dissipative), got %s", vec_keys[k],
-                            list);
+                    vehicle_message(msg, n,
+                                    "%s: must be non-negative (dissipative), got %.17g for %s",
+                                    vec_keys[k], vec_vals[k][i], DOF_NAMES[i]);
                     return VEH_ERR_PARAM;
                 }
             }
@@ -303,8 +202,8 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
         }
         norm = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         if (fabs(norm - 1.0) > VEH_UNIT_TOLERANCE) {
-            vehicle_format_double(norm, num, sizeof num);
-            vehicle_message(msg, n, "%s.direction: must be a unit vector, |d| = %s", where, num);
+            vehicle_message(msg, n, "%s.direction: must be a unit vector, |d| = %.17g", where,
+                            norm);
             return VEH_ERR_PARAM;
         }
         snprintf(field, sizeof field, "%s.f_min", where);
@@ -316,9 +215,8 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
             return VEH_ERR_PARAM;
         }
         if (!(t->f_min < t->f_max)) {
-            vehicle_format_double(t->f_min, num, sizeof num);
-            vehicle_format_double(t->f_max, num2, sizeof num2);
-            vehicle_message(msg, n, "%s: f_min must be below f_max, got %s >= %s", where, num, num2);
+            vehicle_message(msg, n, "%s: f_min must be below f_max, got %.17g >= %.17g", where,
+                            t->f_min, t->f_max);
             return VEH_ERR_PARAM;
         }
         snprintf(field, sizeof field, "%s.time_constant", where);
@@ -326,7 +224,8 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
             return VEH_ERR_PARAM;
         }
         if (t->time_constant < 0.0) {
-            vehicle_message(msg, n, "%s.time_constant: must be non-negative", where);
+            vehicle_message(msg, n, "%s.time_constant: must be non-negative, got %.17g s", where,
+                            t->time_constant);
             return VEH_ERR_PARAM;
         }
     }
@@ -340,9 +239,7 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
         list[0] = '\0';
         for (i = 0; i < 6; ++i) {
             if (p->actuated[i]) {
-                append(list, sizeof list, &used, used ? ", '" : "'");
-                append(list, sizeof list, &used, DOF_NAMES[i]);
-                append(list, sizeof list, &used, "'");
+                vehicle_append(list, sizeof list, &used, "%s'%s'", used ? ", " : "", DOF_NAMES[i]);
             }
         }
         vehicle_message(msg, n,

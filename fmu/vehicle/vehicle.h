@@ -116,9 +116,10 @@ typedef struct {
 
 /* ---- parameters ---------------------------------------------------------- */
 
-/* Check every parameter as satsta.vehicle._validate does, in the same order and
- * with the same messages (field name first, e.g. "mass: must be positive, got
- * -1.0"). Returns VEH_OK or VEH_ERR_PARAM. */
+/* Check every parameter as satsta.vehicle._validate does, in the same order; the
+ * message names the field, says why and gives the offending value ("mass: must be
+ * positive, got -1"). Returns VEH_OK, VEH_ERR_PARAM, or VEH_ERR_NUMERIC when the
+ * SVD of the configuration matrix does not converge. */
 int vehicle_validate(const VehicleParams *p, char *msg, size_t n);
 
 /* Validate p and derive M, M^-1, B and B^+ into *v. On error *v is unspecified. */
@@ -224,9 +225,11 @@ void vehicle_mat6_vec(const double a[6][6], const double x[6], double out[6]);
 __attribute__((format(printf, 3, 4)))
 #endif
 void vehicle_message(char *msg, size_t n, const char *fmt, ...);
-/* Format x as Python's repr(float) does ("1.0", "0.1", "1e-07", "nan"). */
-void vehicle_format_double(double x, char *buf, size_t n);
-/* Format n values as a Python list of floats, "[1.0, 2.0]". */
-void vehicle_format_list(const double *x, int count, char *buf, size_t n);
+/* printf at the end of the text in buf (capacity n > 0, *used characters so far),
+ * for a message assembled piece by piece; what does not fit is dropped. */
+#if defined(__GNUC__)
+__attribute__((format(printf, 4, 5)))
+#endif
+void vehicle_append(char *buf, size_t n, size_t *used, const char *fmt, ...);
 
 #endif /* SATSTA_VEHICLE_H */
