@@ -5,6 +5,10 @@
 set(FMU_WARNINGS -Wall -Wextra -Werror -pedantic)
 set(FMU_OUT "${CMAKE_BINARY_DIR}/fmus")
 
+# The generic FMI 2.0 glue (fmi2/README.md), the same in every FMU.
+set(GLUE_SOURCES fmi2/fmi2_instance.c fmi2/fmi2_values.c fmi2/fmi2_state.c fmi2/fmi2_step.c)
+set(GLUE_HEADERS fmi2/fmi2_glue.h fmi2/model_interface.h fmi2/variables.h)
+
 set(VEHICLE_SOURCES vehicle/params.c vehicle/linalg.c vehicle/kinematics.c vehicle/dynamics.c
     vehicle/thrusters.c)
 set(VEHICLE_HEADERS vehicle/vehicle.h vehicle/vehicle_internal.h)
@@ -13,7 +17,7 @@ function(add_fmu ID)
   cmake_parse_arguments(ARG "" "" "SOURCES;HEADERS" ${ARGN})
   # Relative to fmu/: the paths in sources/ and in <SourceFiles>.
   set(model_sources ${ARG_SOURCES} fmi2/variables.c)
-  set(fmu_sources fmi2/fmi2_glue.c ${model_sources})
+  set(fmu_sources ${GLUE_SOURCES} ${model_sources})
   list(TRANSFORM model_sources PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/" OUTPUT_VARIABLE model_paths)
   list(TRANSFORM fmu_sources PREPEND "${CMAKE_CURRENT_SOURCE_DIR}/" OUTPUT_VARIABLE fmu_paths)
 
@@ -33,7 +37,7 @@ function(add_fmu ID)
   set(stage "${CMAKE_CURRENT_BINARY_DIR}/${ID}")
   set(fmu_file "${FMU_OUT}/${ID}.fmu")
   set(copy_sources)
-  foreach(src IN LISTS fmu_sources ARG_HEADERS ITEMS fmi2/model_interface.h fmi2/variables.h)
+  foreach(src IN LISTS fmu_sources ARG_HEADERS GLUE_HEADERS)
     list(APPEND copy_sources COMMAND ${CMAKE_COMMAND} -E copy
          "${CMAKE_CURRENT_SOURCE_DIR}/${src}" "${stage}/sources/${src}")
   endforeach()

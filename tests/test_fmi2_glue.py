@@ -52,6 +52,9 @@ pytestmark = pytest.mark.skipif(
 
 ROOT = Path(__file__).resolve().parents[1]
 GLUE_DIR = ROOT / "fmu" / "fmi2"
+# The glue, as fmu/CMakeLists.txt builds it into every FMU.
+GLUE_SOURCES = sorted(GLUE_DIR.glob("fmi2_*.c"))
+GLUE_HEADERS = (GLUE_DIR / "fmi2_glue.h", GLUE_DIR / "model_interface.h")
 TESTMODEL_DIR = ROOT / "fmu" / "testmodel"
 MODEL_IDENTIFIER = "Fmi2GlueTest"
 CFLAGS = ["-shared", "-fPIC", "-std=c11", "-Wall", "-Wextra", "-Werror", "-O2"]
@@ -92,6 +95,12 @@ def run_checked(cmd: list[str | Path], **kwargs) -> subprocess.CompletedProcess:
     return proc
 
 
+def source_files(model_description: Path) -> list[str]:
+    """The files of <CoSimulation><SourceFiles>."""
+    md = fmpy.read_model_description(str(model_description))
+    return md.buildConfigurations[0].sourceFileSets[0].sourceFiles
+
+
 @dataclass(frozen=True)
 class BuiltFMU:
     directory: Path  # the FMU's extracted layout
@@ -109,14 +118,15 @@ def built(tmp_path_factory) -> BuiltFMU:
     binaries = root / "binaries" / fmpy.platform
     sources.mkdir(parents=True)
     binaries.mkdir(parents=True)
-    for src in (GLUE_DIR / "fmi2_glue.c", GLUE_DIR / "model_interface.h",
-                TESTMODEL_DIR / "testmodel.c"):
+    for src in (*GLUE_SOURCES, *GLUE_HEADERS, TESTMODEL_DIR / "testmodel.c"):
         shutil.copy2(src, sources)
     shutil.copy2(TESTMODEL_DIR / "modelDescription.xml", root)
     library = binaries / (MODEL_IDENTIFIER + fmpy.sharedLibraryExtension)
-    # Built from the copies in sources/, so the shipped sources are known to compile.
+    # Built from the copies in sources/ that <SourceFiles> names, as an importer builds a
+    # source FMU, so the shipped sources and the list are known to be complete.
+    listed = source_files(root / "modelDescription.xml")
     run_checked(["gcc", *CFLAGS, f"-I{fmi2_include_dir()}", f"-I{sources}",
-                 sources / "fmi2_glue.c", sources / "testmodel.c", "-o", library, "-lm"])
+                 *[sources / f for f in listed], "-o", library, "-lm"])
     fmu_path = tmp / f"{MODEL_IDENTIFIER}.fmu"
     with zipfile.ZipFile(fmu_path, "w", zipfile.ZIP_DEFLATED) as zf:
         for path in sorted(root.rglob("*")):
@@ -251,6 +261,15 @@ def test_library_exports_exactly_the_fmi2_cs_functions(built):
     out = run_checked(["nm", "-D", "--defined-only", built.library]).stdout
     exported = {line.split()[-1] for line in out.splitlines() if " T " in line}
     assert exported == FMI2_CS_FUNCTIONS  # no model_* symbols, no ME functions
+    defined = {line.split()[-1] for line in out.splitlines()}
+    assert not {n for n in defined if n.startswith(("glue_", "model_"))}  # hidden helpers
+
+
+def test_source_files_list_every_c_file_of_sources(built):
+    listed = source_files(built.directory / "modelDescription.xml")
+    shipped = sorted(p.name for p in (built.directory / "sources").glob("*.c"))
+    assert sorted(listed) == shipped
+    assert {p.name for p in GLUE_SOURCES} <= set(listed)
 
 
 def test_model_description_log_categories_are_the_glues(make, built):

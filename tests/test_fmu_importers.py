@@ -180,6 +180,16 @@ def test_c_host_reports_a_failing_call(fmu):
 # ---- the source-code FMU --------------------------------------------------------------------
 
 
+def test_source_files_are_the_c_files_of_sources(fmu):
+    """<SourceFiles> names every C file shipped in sources/ and nothing else: an importer
+    compiles the list, so a file missing from it is an unresolved symbol at load time."""
+    listed = fmu.md.buildConfigurations[0].sourceFileSets[0].sourceFiles
+    shipped = sorted(p.relative_to(fmu.dir / "sources").as_posix()
+                     for p in (fmu.dir / "sources").rglob("*.c"))
+    assert sorted(listed) == shipped
+    assert len(listed) == len(set(listed))
+
+
 @pytest.fixture
 def rebuilt(fmu, monkeypatch):
     """The FMU's sources/ built by fmpy into a copy of the extracted FMU (absolute path)."""

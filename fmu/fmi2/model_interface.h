@@ -1,10 +1,10 @@
 /*
  * model_interface.h - the narrow interface between the generic FMI 2.0
- * co-simulation glue (fmi2_glue.c) and one model.
+ * co-simulation glue (fmi2_*.c) and one model.
  *
  * The glue knows nothing of the model beyond this header. Each FMU provides
  * one adapter file (outside fmu/fmi2) that implements every function below
- * for its model and is compiled and linked together with fmi2_glue.c into
+ * for its model and is compiled and linked together with the glue into
  * binaries/<platform>/<modelIdentifier>.so. The model description
  * (modelDescription.xml) is written per FMU and must agree with the adapter:
  * the same GUID, value references, causality and variability, and the log

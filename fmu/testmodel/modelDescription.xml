@@ -27,7 +27,10 @@
     canSerializeFMUstate="true"
     providesDirectionalDerivative="false">
     <SourceFiles>
-      <File name="fmi2_glue.c"/>
+      <File name="fmi2_instance.c"/>
+      <File name="fmi2_values.c"/>
+      <File name="fmi2_state.c"/>
+      <File name="fmi2_step.c"/>
       <File name="testmodel.c"/>
     </SourceFiles>
   </CoSimulation>

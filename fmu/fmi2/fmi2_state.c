@@ -1,0 +1,405 @@
+/*
+ * fmi2_state.c - FMU state copies and their serialisation in the generic FMI 2.0
+ * glue (fmi2_instance.c says what the glue is).
+ *
+ * An FMU state is a copy of the FMI state, the clock and the ModelData bytes,
+ * allocated through the importer's callbacks and kept in a list owned by the
+ * instance: fmi2SetFMUstate/... accept only states that this instance created
+ * and has not freed (checked by pointer comparison before the pointer is
+ * dereferenced), and fmi2FreeInstance frees states the importer forgot.
+ * fmi2SetFMUstate restores the FMI state saved with the copy (so it also
+ * recovers from the Error state).
+ *
+ * Serialised FMU state (all integers and doubles in host byte order):
+ *   offset  size  content
+ *        0     8  magic "FMI2GLUE"
+ *        8     4  format version (1)
+ *       12     4  byte-order mark 0x01020304
+ *       16     8  FNV-1a 64-bit hash of the model GUID
+ *       24     8  model data size in bytes
+ *       32     4  FMI state code
+ *       36     4  stopTimeDefined (0/1)
+ *       40     8  time of the last communication point
+ *       48     8  start time
+ *       56     8  stop time
+ *       64     8  FNV-1a 64-bit checksum of bytes [0, 64) and [72, end)
+ *       72     *  the ModelData bytes
+ * fmi2DeSerializeFMUstate checks the size, magic, version, byte order, GUID
+ * hash, model data size, checksum and state code, and names the check that
+ * failed.
+ */
+#include <stdint.h>
+#include <string.h>
+
+#include "fmi2_glue.h"
+
+#define SNAPSHOT_MAGIC 0x53324746u /* "FG2S" */
+
+struct Snapshot {
+    unsigned magic;
+    Snapshot *prev;
+    Snapshot *next;
+    FmiState state;
+    int stop_time_defined;
+    double time;
+    double start_time;
+    double stop_time;
+    /* the ModelData bytes follow at SNAPSHOT_MODEL_OFFSET */
+};
+
+/* Offset of the ModelData copy inside a snapshot allocation, rounded up so
+   that the copy is suitably aligned for any type. */
+#define SNAPSHOT_MODEL_OFFSET \
+    (((sizeof(Snapshot) + _Alignof(max_align_t) - 1) / _Alignof(max_align_t)) * _Alignof(max_align_t))
+
+/* ------------------------------------------------------------------------ */
+/* FMU state: copies                                                         */
+/* ------------------------------------------------------------------------ */
+
+static ModelData *snapshot_model(Snapshot *s)
+{
+    return (ModelData *)((unsigned char *)s + SNAPSHOT_MODEL_OFFSET);
+}
+
+/* The snapshot behind `state` if this instance owns it, else NULL. The list
+   is searched by pointer value, so a foreign or stale pointer is never
+   dereferenced. */
+static Snapshot *find_snapshot(const Instance *inst, fmi2FMUstate state)
+{
+    for (Snapshot *s = inst->snapshots; s != NULL; s = s->next) {
+        if ((void *)s == state) {
+            return s->magic == SNAPSHOT_MAGIC ? s : NULL;
+        }
+    }
+    return NULL;
+}
+
+void glue_free_snapshots(Instance *inst)
+{
+    Snapshot *s = inst->snapshots;
+    while (s != NULL) {
+        Snapshot *next = s->next;
+        s->magic = 0;
+        inst->cb.freeMemory(s);
+        s = next;
+    }
+    inst->snapshots = NULL;
+}
+
+static Snapshot *new_snapshot(Instance *inst)
+{
+    Snapshot *s = (Snapshot *)inst->cb.allocateMemory(1, SNAPSHOT_MODEL_OFFSET + inst->model_size);
+    if (s == NULL) {
+        return NULL;
+    }
+    memset(s, 0, sizeof *s);
+    s->magic = SNAPSHOT_MAGIC;
+    s->prev = NULL;
+    s->next = inst->snapshots;
+    if (inst->snapshots != NULL) {
+        inst->snapshots->prev = s;
+    }
+    inst->snapshots = s;
+    return s;
+}
+
+static fmi2Status unknown_state(Instance *inst, CallId call, fmi2FMUstate state)
+{
+    return glue_fail(inst, call, "FMUstate %p was not created by this instance or was already freed", state);
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    Instance *inst = glue_begin(c, CALL_GET_FMU_STATE);
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    if (FMUstate == NULL) {
+        return glue_fail(inst, CALL_GET_FMU_STATE, "FMUstate is NULL");
+    }
+    Snapshot *s;
+    if (*FMUstate != NULL) {
+        s = find_snapshot(inst, *FMUstate); /* reuse the copy given */
+        if (s == NULL) {
+            return unknown_state(inst, CALL_GET_FMU_STATE, *FMUstate);
+        }
+    } else {
+        s = new_snapshot(inst);
+        if (s == NULL) {
+            return glue_fail(inst, CALL_GET_FMU_STATE, "out of memory for an FMU state of %zu bytes",
+                        SNAPSHOT_MODEL_OFFSET + inst->model_size);
+        }
+    }
+    s->state = inst->state;
+    s->time = inst->time;
+    s->start_time = inst->start_time;
+    s->stop_time = inst->stop_time;
+    s->stop_time_defined = inst->stop_time_defined;
+    memcpy(snapshot_model(s), inst->model, inst->model_size);
+    *FMUstate = s;
+    if (TRACING(inst)) {
+        glue_log(inst, fmi2OK, LOG_CALLS, "fmi2GetFMUstate -> %p (state %s, time %.17g)", (void *)s,
+                    glue_state_name(s->state), s->time);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
+{
+    Instance *inst = glue_begin(c, CALL_SET_FMU_STATE);
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    if (FMUstate == NULL) {
+        return glue_fail(inst, CALL_SET_FMU_STATE, "FMUstate is NULL");
+    }
+    Snapshot *s = find_snapshot(inst, FMUstate);
+    if (s == NULL) {
+        return unknown_state(inst, CALL_SET_FMU_STATE, FMUstate);
+    }
+    memcpy(inst->model, snapshot_model(s), inst->model_size);
+    inst->state = s->state;
+    inst->time = s->time;
+    inst->start_time = s->start_time;
+    inst->stop_time = s->stop_time;
+    inst->stop_time_defined = s->stop_time_defined;
+    if (TRACING(inst)) {
+        glue_log(inst, fmi2OK, LOG_CALLS, "fmi2SetFMUstate(%p) (state %s, time %.17g)", FMUstate,
+                    glue_state_name(s->state), s->time);
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
+{
+    Instance *inst = glue_begin(c, CALL_FREE_FMU_STATE);
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    if (FMUstate == NULL || *FMUstate == NULL) {
+        return fmi2OK; /* the standard: a NULL state is ignored */
+    }
+    Snapshot *s = find_snapshot(inst, *FMUstate);
+    if (s == NULL) {
+        return unknown_state(inst, CALL_FREE_FMU_STATE, *FMUstate);
+    }
+    if (s->prev != NULL) {
+        s->prev->next = s->next;
+    } else {
+        inst->snapshots = s->next;
+    }
+    if (s->next != NULL) {
+        s->next->prev = s->prev;
+    }
+    if (TRACING(inst)) {
+        glue_log(inst, fmi2OK, LOG_CALLS, "fmi2FreeFMUstate(%p)", (void *)s);
+    }
+    s->magic = 0;
+    inst->cb.freeMemory(s);
+    *FMUstate = NULL;
+    return fmi2OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* FMU state: serialisation                                                  */
+/* ------------------------------------------------------------------------ */
+
+#define BLOB_MAGIC "FMI2GLUE"
+#define BLOB_VERSION 1u
+#define BLOB_BYTE_ORDER 0x01020304u
+#define OFF_MAGIC 0
+#define OFF_VERSION 8
+#define OFF_BYTE_ORDER 12
+#define OFF_GUID_HASH 16
+#define OFF_MODEL_SIZE 24
+#define OFF_STATE 32
+#define OFF_STOP_DEFINED 36
+#define OFF_TIME 40
+#define OFF_START_TIME 48
+#define OFF_STOP_TIME 56
+#define OFF_CHECKSUM 64
+#define BLOB_HEADER_SIZE 72
+
+#define FNV_OFFSET 0xcbf29ce484222325ull
+#define FNV_PRIME 0x100000001b3ull
+
+static uint64_t fnv1a(uint64_t hash, const unsigned char *bytes, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        hash ^= bytes[i];
+        hash *= FNV_PRIME;
+    }
+    return hash;
+}
+
+static uint64_t guid_hash(void)
+{
+    const char *guid = model_guid();
+    return fnv1a(FNV_OFFSET, (const unsigned char *)guid, strlen(guid));
+}
+
+static uint64_t blob_checksum(const unsigned char *blob, size_t size)
+{
+    uint64_t h = fnv1a(FNV_OFFSET, blob, OFF_CHECKSUM);
+    return fnv1a(h, blob + BLOB_HEADER_SIZE, size - BLOB_HEADER_SIZE);
+}
+
+static void put(unsigned char *blob, size_t offset, const void *value, size_t n)
+{
+    memcpy(blob + offset, value, n);
+}
+
+static void get(const unsigned char *blob, size_t offset, void *value, size_t n)
+{
+    memcpy(value, blob + offset, n);
+}
+
+static size_t blob_size(const Instance *inst)
+{
+    return BLOB_HEADER_SIZE + inst->model_size;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size)
+{
+    Instance *inst = glue_begin(c, CALL_SERIALIZED_FMU_STATE_SIZE);
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    if (size == NULL) {
+        return glue_fail(inst, CALL_SERIALIZED_FMU_STATE_SIZE, "size is NULL");
+    }
+    if (find_snapshot(inst, FMUstate) == NULL) {
+        return unknown_state(inst, CALL_SERIALIZED_FMU_STATE_SIZE, FMUstate);
+    }
+    *size = blob_size(inst);
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size)
+{
+    Instance *inst = glue_begin(c, CALL_SERIALIZE_FMU_STATE);
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    Snapshot *s = find_snapshot(inst, FMUstate);
+    if (s == NULL) {
+        return unknown_state(inst, CALL_SERIALIZE_FMU_STATE, FMUstate);
+    }
+    const size_t needed = blob_size(inst);
+    if (serializedState == NULL) {
+        return glue_fail(inst, CALL_SERIALIZE_FMU_STATE, "serializedState is NULL");
+    }
+    if (size < needed) {
+        return glue_fail(inst, CALL_SERIALIZE_FMU_STATE,
+                    "buffer of %zu bytes is too small, %zu needed (see fmi2SerializedFMUstateSize)", size, needed);
+    }
+    unsigned char *blob = (unsigned char *)serializedState;
+    const uint32_t version = BLOB_VERSION;
+    const uint32_t byte_order = BLOB_BYTE_ORDER;
+    const uint64_t hash = guid_hash();
+    const uint64_t model_size = inst->model_size;
+    const int32_t state = (int32_t)s->state;
+    const int32_t stop_defined = s->stop_time_defined;
+    put(blob, OFF_MAGIC, BLOB_MAGIC, 8);
+    put(blob, OFF_VERSION, &version, 4);
+    put(blob, OFF_BYTE_ORDER, &byte_order, 4);
+    put(blob, OFF_GUID_HASH, &hash, 8);
+    put(blob, OFF_MODEL_SIZE, &model_size, 8);
+    put(blob, OFF_STATE, &state, 4);
+    put(blob, OFF_STOP_DEFINED, &stop_defined, 4);
+    put(blob, OFF_TIME, &s->time, 8);
+    put(blob, OFF_START_TIME, &s->start_time, 8);
+    put(blob, OFF_STOP_TIME, &s->stop_time, 8);
+    memcpy(blob + BLOB_HEADER_SIZE, snapshot_model(s), inst->model_size);
+    const uint64_t checksum = blob_checksum(blob, needed);
+    put(blob, OFF_CHECKSUM, &checksum, 8);
+    return fmi2OK;
+}
+
+/* NULL if the blob is acceptable, else a description of the first check
+   that failed. */
+static const char *blob_problem(const Instance *inst, const unsigned char *blob, size_t size)
+{
+    if (size < BLOB_HEADER_SIZE) {
+        return "too short for the header: not a serialised FMU state of this FMU";
+    }
+    if (memcmp(blob + OFF_MAGIC, BLOB_MAGIC, 8) != 0) {
+        return "bad magic: not a serialised FMU state of this FMU";
+    }
+    uint32_t version, byte_order;
+    uint64_t hash, model_size, checksum;
+    int32_t state;
+    get(blob, OFF_VERSION, &version, 4);
+    get(blob, OFF_BYTE_ORDER, &byte_order, 4);
+    get(blob, OFF_GUID_HASH, &hash, 8);
+    get(blob, OFF_MODEL_SIZE, &model_size, 8);
+    get(blob, OFF_STATE, &state, 4);
+    get(blob, OFF_CHECKSUM, &checksum, 8);
+    if (version != BLOB_VERSION) {
+        return "unsupported format version";
+    }
+    if (byte_order != BLOB_BYTE_ORDER) {
+        return "written on a machine with a different byte order";
+    }
+    if (hash != guid_hash()) {
+        return "GUID hash differs: the state was saved by a different FMU or build";
+    }
+    if (model_size != inst->model_size) {
+        return "model data size differs from this build's";
+    }
+    if (size != blob_size(inst)) {
+        return "size does not match header plus model data";
+    }
+    if (checksum != blob_checksum(blob, size)) {
+        return "checksum mismatch: the data is corrupted";
+    }
+    if (state <= 0 || ((uint32_t)state & (uint32_t)S_ALIVE) != (uint32_t)state || (state & (state - 1)) != 0) {
+        return "invalid FMI state code";
+    }
+    return NULL;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate *FMUstate)
+{
+    Instance *inst = glue_begin(c, CALL_DESERIALIZE_FMU_STATE);
+    if (inst == NULL) {
+        return fmi2Error;
+    }
+    if (FMUstate == NULL) {
+        return glue_fail(inst, CALL_DESERIALIZE_FMU_STATE, "FMUstate is NULL");
+    }
+    if (serializedState == NULL && size > 0) {
+        return glue_fail(inst, CALL_DESERIALIZE_FMU_STATE, "serializedState is NULL with size = %zu", size);
+    }
+    const unsigned char *blob = (const unsigned char *)serializedState;
+    const char *problem = blob != NULL ? blob_problem(inst, blob, size) : "empty";
+    if (problem != NULL) {
+        return glue_fail(inst, CALL_DESERIALIZE_FMU_STATE, "serialised FMU state rejected (%zu bytes): %s", size,
+                    problem);
+    }
+    Snapshot *s;
+    if (*FMUstate != NULL) {
+        s = find_snapshot(inst, *FMUstate);
+        if (s == NULL) {
+            return unknown_state(inst, CALL_DESERIALIZE_FMU_STATE, *FMUstate);
+        }
+    } else {
+        s = new_snapshot(inst);
+        if (s == NULL) {
+            return glue_fail(inst, CALL_DESERIALIZE_FMU_STATE, "out of memory for an FMU state of %zu bytes",
+                        SNAPSHOT_MODEL_OFFSET + inst->model_size);
+        }
+    }
+    int32_t state, stop_defined;
+    get(blob, OFF_STATE, &state, 4);
+    get(blob, OFF_STOP_DEFINED, &stop_defined, 4);
+    get(blob, OFF_TIME, &s->time, 8);
+    get(blob, OFF_START_TIME, &s->start_time, 8);
+    get(blob, OFF_STOP_TIME, &s->stop_time, 8);
+    s->state = (FmiState)state;
+    s->stop_time_defined = stop_defined ? 1 : 0;
+    memcpy(snapshot_model(s), blob + BLOB_HEADER_SIZE, inst->model_size);
+    *FMUstate = s;
+    return fmi2OK;
+}

@@ -1,0 +1,198 @@
+/*
+ * fmi2_values.c - fmi2Get/fmi2Set of Real, Integer, Boolean and String values in
+ * the generic FMI 2.0 glue (fmi2_instance.c says what the glue is).
+ *
+ * NULL vr[]/value[] with nvr > 0 is an error. Non-finite Reals are rejected in
+ * fmi2SetReal with a message naming the variable and value reference, before
+ * anything is set. Booleans are normalised to 0/1. The model adapter decides
+ * which variables may be set in which phase and names them in its messages.
+ * There are no String variables: fmi2GetString/fmi2SetString accept nvr = 0.
+ */
+#include <math.h>
+
+#include "fmi2_glue.h"
+
+static int model_phase(FmiState state)
+{
+    switch (state) {
+    case ST_INSTANTIATED:
+        return MODEL_PHASE_INSTANTIATED;
+    case ST_INITIALIZATION:
+        return MODEL_PHASE_INITIALIZATION;
+    default:
+        return MODEL_PHASE_STEP;
+    }
+}
+
+static const char *variable_name(int type, fmi2ValueReference vr)
+{
+    const char *name = model_variable_name(type, vr);
+    return name != NULL ? name : "<unknown>";
+}
+
+/* ------------------------------------------------------------------------ */
+/* Getting and setting values                                                */
+/* ------------------------------------------------------------------------ */
+
+static int null_arrays(Instance *inst, CallId call, size_t nvr, const void *vr, const void *value)
+{
+    if (nvr > 0 && (vr == NULL || value == NULL)) {
+        glue_fail(inst, call, "%s is NULL with nvr = %zu", vr == NULL ? "vr[]" : "value[]", nvr);
+        return 1;
+    }
+    return 0;
+}
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    Instance *inst = glue_begin(c, CALL_GET_REAL);
+    if (inst == NULL || null_arrays(inst, CALL_GET_REAL, nvr, vr, value)) {
+        return fmi2Error;
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        glue_clear_msg(inst);
+        if (model_get_real(inst->model, vr[i], &value[i], inst->msg, sizeof inst->msg) != 0) {
+            return glue_model_failed(inst, CALL_GET_REAL, "reading a Real");
+        }
+        if (TRACING(inst)) {
+            glue_log(inst, fmi2OK, LOG_CALLS, "fmi2GetReal: %s (vr %u) = %.17g",
+                        variable_name(MODEL_TYPE_REAL, vr[i]), vr[i], value[i]);
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
+{
+    Instance *inst = glue_begin(c, CALL_GET_INTEGER);
+    if (inst == NULL || null_arrays(inst, CALL_GET_INTEGER, nvr, vr, value)) {
+        return fmi2Error;
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        glue_clear_msg(inst);
+        int v = 0;
+        if (model_get_integer(inst->model, vr[i], &v, inst->msg, sizeof inst->msg) != 0) {
+            return glue_model_failed(inst, CALL_GET_INTEGER, "reading an Integer");
+        }
+        value[i] = v;
+        if (TRACING(inst)) {
+            glue_log(inst, fmi2OK, LOG_CALLS, "fmi2GetInteger: %s (vr %u) = %d",
+                        variable_name(MODEL_TYPE_INTEGER, vr[i]), vr[i], v);
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
+{
+    Instance *inst = glue_begin(c, CALL_GET_BOOLEAN);
+    if (inst == NULL || null_arrays(inst, CALL_GET_BOOLEAN, nvr, vr, value)) {
+        return fmi2Error;
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        glue_clear_msg(inst);
+        int v = 0;
+        if (model_get_boolean(inst->model, vr[i], &v, inst->msg, sizeof inst->msg) != 0) {
+            return glue_model_failed(inst, CALL_GET_BOOLEAN, "reading a Boolean");
+        }
+        value[i] = v ? fmi2True : fmi2False;
+        if (TRACING(inst)) {
+            glue_log(inst, fmi2OK, LOG_CALLS, "fmi2GetBoolean: %s (vr %u) = %d",
+                        variable_name(MODEL_TYPE_BOOLEAN, vr[i]), vr[i], value[i]);
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
+{
+    Instance *inst = glue_begin(c, CALL_GET_STRING);
+    if (inst == NULL || null_arrays(inst, CALL_GET_STRING, nvr, vr, value)) {
+        return fmi2Error;
+    }
+    if (nvr > 0) {
+        return glue_fail(inst, CALL_GET_STRING, "value reference %u: %s has no String variables", vr[0],
+                    model_identifier());
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    Instance *inst = glue_begin(c, CALL_SET_REAL);
+    if (inst == NULL || null_arrays(inst, CALL_SET_REAL, nvr, vr, value)) {
+        return fmi2Error;
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        if (!isfinite(value[i])) {
+            return glue_fail(inst, CALL_SET_REAL, "%s (value reference %u): value %g rejected, NaN and Inf are not allowed",
+                        variable_name(MODEL_TYPE_REAL, vr[i]), vr[i], value[i]);
+        }
+    }
+    const int phase = model_phase(inst->state);
+    for (size_t i = 0; i < nvr; i++) {
+        if (TRACING(inst)) {
+            glue_log(inst, fmi2OK, LOG_CALLS, "fmi2SetReal: %s (vr %u) = %.17g",
+                        variable_name(MODEL_TYPE_REAL, vr[i]), vr[i], value[i]);
+        }
+        glue_clear_msg(inst);
+        if (model_set_real(inst->model, vr[i], value[i], phase, inst->msg, sizeof inst->msg) != 0) {
+            return glue_model_failed(inst, CALL_SET_REAL, "setting a Real");
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
+{
+    Instance *inst = glue_begin(c, CALL_SET_INTEGER);
+    if (inst == NULL || null_arrays(inst, CALL_SET_INTEGER, nvr, vr, value)) {
+        return fmi2Error;
+    }
+    const int phase = model_phase(inst->state);
+    for (size_t i = 0; i < nvr; i++) {
+        if (TRACING(inst)) {
+            glue_log(inst, fmi2OK, LOG_CALLS, "fmi2SetInteger: %s (vr %u) = %d",
+                        variable_name(MODEL_TYPE_INTEGER, vr[i]), vr[i], value[i]);
+        }
+        glue_clear_msg(inst);
+        if (model_set_integer(inst->model, vr[i], value[i], phase, inst->msg, sizeof inst->msg) != 0) {
+            return glue_model_failed(inst, CALL_SET_INTEGER, "setting an Integer");
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
+{
+    Instance *inst = glue_begin(c, CALL_SET_BOOLEAN);
+    if (inst == NULL || null_arrays(inst, CALL_SET_BOOLEAN, nvr, vr, value)) {
+        return fmi2Error;
+    }
+    const int phase = model_phase(inst->state);
+    for (size_t i = 0; i < nvr; i++) {
+        const int v = value[i] ? 1 : 0;
+        if (TRACING(inst)) {
+            glue_log(inst, fmi2OK, LOG_CALLS, "fmi2SetBoolean: %s (vr %u) = %d",
+                        variable_name(MODEL_TYPE_BOOLEAN, vr[i]), vr[i], v);
+        }
+        glue_clear_msg(inst);
+        if (model_set_boolean(inst->model, vr[i], v, phase, inst->msg, sizeof inst->msg) != 0) {
+            return glue_model_failed(inst, CALL_SET_BOOLEAN, "setting a Boolean");
+        }
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
+{
+    Instance *inst = glue_begin(c, CALL_SET_STRING);
+    if (inst == NULL || null_arrays(inst, CALL_SET_STRING, nvr, vr, value)) {
+        return fmi2Error;
+    }
+    if (nvr > 0) {
+        return glue_fail(inst, CALL_SET_STRING, "value reference %u: %s has no String variables", vr[0],
+                    model_identifier());
+    }
+    return fmi2OK;
+}
