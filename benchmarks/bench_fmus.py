@@ -4,7 +4,7 @@ host, and one communication step through fmpy's FMU2Slave versus raw ctypes call
 Run ``python benchmarks/bench_fmus.py`` (optionally ``--steps N``). It prints figures; it
 asserts nothing. Targets: at most 1 µs per plant substep and 2 µs per controller sample.
 
-- C host (tests/fmu_host.c, no Python in the process): N doSteps of a communication step
+- C host (tests/c/fmu_host.c, no Python in the process): N doSteps of a communication step
   that covers K internal steps (the plant's ``internal_step``) or K samples (the
   controller's ``sample_period``); the cost per substep or sample is the slope between
   K = 1 and K = 1000, which removes the fixed cost of a doStep call. Best of five.
@@ -136,7 +136,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     steps = args.steps
 
-    print("C host (tests/fmu_host.c), best of 5")
+    print("C host (tests/c/fmu_host.c), best of 5")
     print(f"{'FMU':<14} {'law':<8} {'unit':<12} {'doStep K=1':>12} {'doStep K=1000':>14} "
           f"{'per unit':>10} {'target':>7}")
     rows = [("AUVPlant", None)] + [("AUVController", law) for law in LAWS.values()]

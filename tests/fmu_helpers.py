@@ -1,7 +1,7 @@
 """Helpers shared by tests/test_fmu_importers.py, tests/test_fmu_robustness.py and
 benchmarks/bench_fmus.py: the installed FMUs unpacked once, FMU instances driven by raw
 ctypes calls with a logger of their own (as cosim/master.py does), the reference run
-through fmpy, the C host program tests/fmu_host.c, and the property-based run that the
+through fmpy, the C host program tests/c/fmu_host.c, and the property-based run that the
 robustness tests execute in a child process.
 
 Nothing here knows a model beyond its model description, except the fixed inputs of the
@@ -39,7 +39,7 @@ from fmpy.fmi2 import (
 from cosim.fmu_files import FmuNotFoundError, fmu_path
 
 ROOT = Path(__file__).resolve().parents[1]
-HOST_SOURCE = ROOT / "tests" / "fmu_host.c"
+HOST_SOURCE = ROOT / "tests" / "c" / "fmu_host.c"
 FMI2_INCLUDE = Path(fmpy.__file__).parent / "c-code"
 FMU_NAMES = ("AUVController", "AUVPlant")
 
@@ -311,23 +311,23 @@ def run_sequence(u: Unpacked, start_values: Mapping[str, Any], steps: int, h: fl
 
 @functools.cache
 def host_binary(opt: str = "-O2") -> Path:
-    """tests/fmu_host.c compiled with gcc (once per process)."""
+    """tests/c/fmu_host.c compiled with gcc (once per process)."""
     gcc = shutil.which("gcc")
     if gcc is None:
-        raise RuntimeError("gcc is needed to build tests/fmu_host.c")
+        raise RuntimeError("gcc is needed to build tests/c/fmu_host.c")
     out = scratch_dir("host_") / "fmu_host"
     cmd = [gcc, "-std=c11", "-Wall", "-Wextra", "-Werror", "-pedantic", opt, "-g",
            f"-I{FMI2_INCLUDE}", str(HOST_SOURCE), "-o", str(out), "-ldl"]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
-        raise RuntimeError(f"compiling tests/fmu_host.c failed:\n{' '.join(cmd)}\n{proc.stderr}")
+        raise RuntimeError(f"compiling tests/c/fmu_host.c failed:\n{' '.join(cmd)}\n{proc.stderr}")
     return out
 
 
 def host_command(u: Unpacked, start_values: Mapping[str, Any], steps: int, h: float,
                  outputs: Sequence[str] | None = None, library: Path | None = None,
                  cycles: int = 1, quiet: bool = False, timing: bool = False) -> list[str]:
-    """The command line of tests/fmu_host.c for this run (start values by value reference)."""
+    """The command line of tests/c/fmu_host.c for this run (start values by value reference)."""
     cmd = [str(host_binary()), str(library or u.library), u.guid, "-n", str(steps),
            "-h", repr(float(h))]
     for name, value in start_values.items():

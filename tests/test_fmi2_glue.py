@@ -1,6 +1,6 @@
 """Tests of the generic FMI 2.0 co-simulation glue (fmu/fmi2) on the test model.
 
-The first-order test model (fmu/testmodel: dx/dt = (k*u - x)/T, exact update
+The first-order test model (tests/c/testmodel: dx/dt = (k*u - x)/T, exact update
 over each step) is built into a real FMU in a temporary directory: the glue
 and the model are compiled with gcc into binaries/<platform>/Fmi2GlueTest.so
 and zipped with modelDescription.xml and the sources. The FMU is then checked
@@ -55,11 +55,12 @@ GLUE_DIR = ROOT / "fmu" / "fmi2"
 # The glue, as fmu/CMakeLists.txt builds it into every FMU.
 GLUE_SOURCES = sorted(GLUE_DIR.glob("fmi2_*.c"))
 GLUE_HEADERS = (GLUE_DIR / "fmi2_glue.h", GLUE_DIR / "model_interface.h")
-TESTMODEL_DIR = ROOT / "fmu" / "testmodel"
+TESTMODEL_DIR = ROOT / "tests" / "c" / "testmodel"
+HOST_SOURCE = ROOT / "tests" / "c" / "fmu_host.c"
 MODEL_IDENTIFIER = "Fmi2GlueTest"
 CFLAGS = ["-shared", "-fPIC", "-std=c11", "-Wall", "-Wextra", "-Werror", "-O2"]
 
-# Value references of the test model (fmu/testmodel/testmodel.c).
+# Value references of the test model (tests/c/testmodel/testmodel.c).
 VR = {"T": 1, "x0": 2, "k": 3, "x_max": 4, "u": 5, "x": 6}
 VR_STEPS = 10
 VR_HOLD = 20
@@ -304,13 +305,15 @@ def test_simulate_fmu_gives_the_exact_first_order_response(built):
 
 
 def test_c_host_without_python_runs_the_fmu(built, tmp_path):
-    host = tmp_path / "host_main"
-    run_checked(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-O2",
-                 f"-I{fmi2_include_dir()}", TESTMODEL_DIR / "host_main.c", "-o", host, "-ldl"])
-    out = run_checked([host, built.library, built.guid]).stdout
-    assert out.startswith("x=")
-    x = float(out.strip().removeprefix("x="))
-    assert x == pytest.approx(1.0 - math.exp(-1.0), rel=1e-12)  # T = 1, k = 1, u = 1, t = 1
+    host = tmp_path / "fmu_host"
+    run_checked(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2",
+                 f"-I{fmi2_include_dir()}", HOST_SOURCE, "-o", host, "-ldl"])
+    # 100 steps of 10 ms with u = 1, printing x after the last: "<k> <t> <x>"
+    out = run_checked([host, built.library, built.guid, "-n", "100", "-h", "0.01",
+                       "-r", f"{VR['u']}=1", "-o", str(VR["x"]), "-q"]).stdout
+    k, t, x = out.split()
+    assert int(k) == 100 and float(t) == pytest.approx(1.0, rel=1e-15)
+    assert float(x) == pytest.approx(1.0 - math.exp(-1.0), rel=1e-12)  # T = 1, k = 1, t = 1
     bad = subprocess.run([str(host), str(built.library), "{not-the-guid}"],
                          capture_output=True, text=True)
     assert bad.returncode == 1

@@ -8,7 +8,7 @@ Each FMU (AUVController, AUVPlant) runs
 2. in libcosim (the Open Simulation Platform's engine, through ``libcosimpy``): the same
    sequence gives the same outputs (bit for bit for the controller's sampled law, to 1e-12 for
    the plant's integrated state);
-3. in tests/fmu_host.c, a plain C host compiled here with gcc, which dlopens the FMU's binary
+3. in tests/c/fmu_host.c, a plain C host compiled here with gcc, which dlopens the FMU's binary
    with no Python in its process: the printed outputs equal fmpy's bit for bit.
 
 The source-code FMU rebuilt from its ``sources/`` with ``fmpy.build.build_platform_binary``

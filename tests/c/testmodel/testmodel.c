@@ -12,7 +12,7 @@
  *     x <- x + (k*u - x) * (1 - exp(-h/T))        (computed with expm1).
  *
  * Variables (value reference, causality/variability, start value); they must
- * agree with fmu/testmodel/modelDescription.xml:
+ * agree with tests/c/testmodel/modelDescription.xml:
  *
  *   Real    1  T      parameter, fixed,   1.0   time constant [s], T > 0
  *   Real    2  x0     parameter, fixed,   0.0   initial state, |x0| <= x_max

@@ -1,6 +1,7 @@
 /*
  * fmu_host.c - a small FMI 2.0 co-simulation importer in plain C, for the tests
- * (tests/test_fmu_importers.py, tests/test_fmu_robustness.py) and the benchmark
+ * (tests/test_fmu_importers.py and tests/test_fmu_robustness.py on the FMUs,
+ * tests/test_fmi2_glue.py on the test model) and the benchmark
  * (benchmarks/bench_fmus.py). No Python runs in its process.
  *
  * It loads binaries/linux64/<modelIdentifier>.so of an extracted FMU with
