@@ -23,6 +23,7 @@ exits with 1 if anything differs, 0 if everything is identical.
 from __future__ import annotations
 
 import argparse
+import ctypes
 import hashlib
 import math
 import shutil
@@ -110,8 +111,9 @@ class Running:
         self.out_vr = [b.vr[n] for n in b.outputs]
 
     @property
-    def handle(self) -> int:
-        return self.slave.dll._handle
+    def address(self) -> int:
+        """Where this instance's fmi2DoStep is loaded: one per loaded library."""
+        return ctypes.cast(self.slave.dll.fmi2DoStep, ctypes.c_void_p).value
 
     def set(self, values: dict) -> None:
         for name, value in values.items():
@@ -269,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
                 values[na] += a.size
         # The two builds must really be two libraries, not one loaded twice.
         probe = [Running(b[n], {}, f"probe_{i}") for i, b in enumerate((old, new)) for n in NAMES]
-        if len({p.handle for p in probe}) != len(probe):
+        if len({p.address for p in probe}) != len(probe):
             print("the old and the new build resolved to the same loaded library")
             return 1
         for p in probe:

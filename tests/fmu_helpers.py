@@ -30,10 +30,19 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import (
     FMU2Slave,
     defaultCallbacks,
+    fmi2Boolean,
+    fmi2Byte,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2Component,
     fmi2CoSimulation,
     fmi2FMUstate,
+    fmi2Integer,
+    fmi2Real,
+    fmi2Status,
+    fmi2String,
+    fmi2Type,
+    fmi2ValueReference,
 )
 
 from cosim.fmu_files import FmuNotFoundError, fmu_path
@@ -146,12 +155,54 @@ def scratch_dir(prefix: str) -> Path:
 
 # ---- instances on raw ctypes calls --------------------------------------------------------
 
+_P = ctypes.POINTER
+_VRS, _SIZE = _P(fmi2ValueReference), ctypes.c_size_t
+#: (restype, argtypes) of the FMI 2.0 functions the tests call raw.
+FMI2_SIGNATURES: dict[str, tuple[Any, list[Any]]] = {
+    "fmi2Instantiate": (fmi2Component, [fmi2String, fmi2Type, fmi2String, fmi2String,
+                                        _P(fmi2CallbackFunctions), fmi2Boolean, fmi2Boolean]),
+    "fmi2FreeInstance": (None, [fmi2Component]),
+    "fmi2SetupExperiment": (fmi2Status, [fmi2Component, fmi2Boolean, fmi2Real, fmi2Real,
+                                         fmi2Boolean, fmi2Real]),
+    "fmi2EnterInitializationMode": (fmi2Status, [fmi2Component]),
+    "fmi2ExitInitializationMode": (fmi2Status, [fmi2Component]),
+    "fmi2Terminate": (fmi2Status, [fmi2Component]),
+    "fmi2Reset": (fmi2Status, [fmi2Component]),
+    "fmi2GetReal": (fmi2Status, [fmi2Component, _VRS, _SIZE, _P(fmi2Real)]),
+    "fmi2SetReal": (fmi2Status, [fmi2Component, _VRS, _SIZE, _P(fmi2Real)]),
+    "fmi2SetInteger": (fmi2Status, [fmi2Component, _VRS, _SIZE, _P(fmi2Integer)]),
+    "fmi2SetBoolean": (fmi2Status, [fmi2Component, _VRS, _SIZE, _P(fmi2Boolean)]),
+    "fmi2DoStep": (fmi2Status, [fmi2Component, fmi2Real, fmi2Real, fmi2Boolean]),
+    "fmi2GetFMUstate": (fmi2Status, [fmi2Component, _P(fmi2FMUstate)]),
+    "fmi2SetFMUstate": (fmi2Status, [fmi2Component, fmi2FMUstate]),
+    "fmi2FreeFMUstate": (fmi2Status, [fmi2Component, _P(fmi2FMUstate)]),
+    "fmi2SerializedFMUstateSize": (fmi2Status, [fmi2Component, fmi2FMUstate, _P(_SIZE)]),
+    "fmi2SerializeFMUstate": (fmi2Status, [fmi2Component, fmi2FMUstate, _P(fmi2Byte), _SIZE]),
+    "fmi2DeSerializeFMUstate": (fmi2Status, [fmi2Component, _P(fmi2Byte), _SIZE,
+                                             _P(fmi2FMUstate)]),
+}
+
+
+def fmi2_functions(dll: ctypes.CDLL) -> dict[str, Any]:
+    """The functions of :data:`FMI2_SIGNATURES` from a loaded FMU library (an FMU2Slave's
+    ``dll``), typed once, for raw calls that return the status and raise nothing. ``dll[name]``
+    makes a new function object, so the ones fmpy typed for its own methods stay as they are.
+    """
+    out = {}
+    for name, (restype, argtypes) in FMI2_SIGNATURES.items():
+        fn = dll[name]
+        fn.restype, fn.argtypes = restype, argtypes
+        out[name] = fn
+    return out
+
 
 @functools.cache
-def _library(unzipdir: str, identifier: str, guid: str, library: str | None) -> FMU2Slave:
-    """One loaded library per FMU binary: fmpy's FMU2Slave supplies the typed functions."""
-    return FMU2Slave(guid=guid, unzipDirectory=unzipdir, modelIdentifier=identifier,
-                     libraryPath=library, instanceName="loader")
+def _library(unzipdir: str, identifier: str, guid: str,
+             library: str | None) -> tuple[FMU2Slave, dict[str, Any]]:
+    """One loaded library per FMU binary (loaded by fmpy's FMU2Slave) and its typed functions."""
+    slave = FMU2Slave(guid=guid, unzipDirectory=unzipdir, modelIdentifier=identifier,
+                      libraryPath=library, instanceName="loader")
+    return slave, fmi2_functions(slave.dll)
 
 
 class Instance:
@@ -165,9 +216,8 @@ class Instance:
                  library: Path | None = None) -> None:
         self.u = u
         self.log: list[tuple[int, str, str]] = []
-        self.slave = _library(str(u.dir), u.identifier, u.guid,
-                              None if library is None else str(library))
-        self.fns = self.slave._functions
+        self.slave, self.fns = _library(str(u.dir), u.identifier, u.guid,
+                                        None if library is None else str(library))
         self._logger = fmi2CallbackLoggerTYPE(self._on_log)
         self.callbacks = fmi2CallbackFunctions()
         self.callbacks.logger = self._logger

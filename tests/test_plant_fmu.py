@@ -28,6 +28,7 @@ import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.validation import validate_fmu
+from fmu_helpers import fmi2_functions
 
 from cosim.fmu_files import fmu_path
 from cosim.fmu_params import vehicle_parameters
@@ -95,7 +96,7 @@ class PlantFmu:
         self.callbacks.allocateMemory = defaultCallbacks.allocateMemory
         self.callbacks.freeMemory = defaultCallbacks.freeMemory
         self.slave.instantiate(callbacks=self.callbacks, loggingOn=False)
-        self.fns = self.slave._functions
+        self.fns = fmi2_functions(self.slave.dll)
         self.c = self.slave.component
         self.in_vr = self._vrs(INPUTS)
         self.in_buf = (ctypes.c_double * len(INPUTS))()
