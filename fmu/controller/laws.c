@@ -1,10 +1,10 @@
 /*
  * laws.c - the four tracking laws (see laws.h), operation for operation as
  * satsta/laws.py: Sat-STA, eqs. (9)-(13); nominal STA, eqs. (37)-(39);
- * adaptive STA, eqs. (38), (40)-(41) read as NOTES.md section 2; PID with model
- * feed-forward, eq. (42). The errata of NOTES.md section 1 apply (u is the
- * body-frame tau, eta_d_ddot in the bracket of (10), element-wise (11), Gamma
- * e_dot in (37), +Kp e + Ki int e + Kd e_dot in (42)).
+ * adaptive STA, eqs. (38), (40)-(41) as docs/errata.md reads (40) and (41); PID
+ * with model feed-forward, eq. (42). The errata of docs/errata.md apply: u is the
+ * body-frame tau (eqs. (7), (10)), eta_d_ddot in the bracket of (10),
+ * element-wise (11), Gamma e_dot in (37), +Kp e + Ki int e + Kd e_dot in (42).
  */
 #include "laws.h"
 
@@ -183,7 +183,8 @@ int laws_init(LawController *c, int law, const LawGains *gains, const int mask[6
     return LAW_OK;
 }
 
-/* u_sat of eqs. (11), (13), element-wise (errata), and the update of Lambda by eq. (12). */
+/* u_sat of eqs. (11), (13), element-wise (docs/errata.md, eq. (11)), and the update of
+ * Lambda by eq. (12). */
 static void sat_sta(LawController *c, const double sigma[6], double u[6])
 {
     const double *k1 = c->gains.value[LAW_GAIN_K1];
@@ -227,7 +228,8 @@ static void sta(LawController *c, const double sigma[6], double u[6])
     }
 }
 
-/* u of eq. (38) with the adaptive gains of eqs. (40)-(41) (NOTES.md section 2). */
+/* u of eq. (38) with the adaptive gains of eqs. (40)-(41) (docs/errata.md, eqs. (40)
+ * and (41)). */
 static void asta(LawController *c, const double sigma[6], double u[6])
 {
     const double *omega = c->gains.value[LAW_GAIN_OMEGA];
@@ -307,7 +309,8 @@ int laws_sample(LawController *c, const double eta[6], const double eta_dot[6],
     }
 
     if (c->law == LAW_PID) {
-        /* tau_eta of eq. (42), errata: D_eta eta_d_dot and +Kp e + Ki int e + Kd e_dot. */
+        /* tau_eta of eq. (42) (docs/errata.md, eq. (42)): D_eta eta_d_dot and
+         * +Kp e + Ki int e + Kd e_dot. */
         const double *kp = c->gains.value[LAW_GAIN_KP];
         const double *ki = c->gains.value[LAW_GAIN_KI];
         const double *kd = c->gains.value[LAW_GAIN_KD];
@@ -334,7 +337,8 @@ int laws_sample(LawController *c, const double eta[6], const double eta_dot[6],
         } else {
             asta(c, sigma, u);
         }
-        /* eq. (10) (and (37)), errata: eta_d_ddot in the bracket, u is the body-frame tau.
+        /* eq. (10) (and (37)) as docs/errata.md, eq. (10) corrects it: eta_d_ddot in the
+         * bracket, u is the body-frame tau.
          * G^-1 (a - F) = J^T M_eta (a - F) = J^T [M_eta a + (C_eta + D_eta) eta_dot + g_eta].
          * An uncontrolled DOF gets no desired acceleration: its coupling into the
          * controlled ones through M_eta is left to the disturbance d. */

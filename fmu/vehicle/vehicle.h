@@ -11,7 +11,7 @@
  * maximum sizes; every struct is plain data without pointers, so it can be
  * copied with memcpy (FMU state save/restore). Knows nothing of FMI.
  *
- * Conventions (ARCHITECTURE.md): SI units, radians, NED earth frame,
+ * Conventions (docs/conventions.md): SI units, radians, NED earth frame,
  * eta = [x, y, z, phi, theta, psi], nu = [u, v, w, p, q, r],
  * tau = [X, Y, Z, K, M, N]. Matrices are row-major double[rows][cols].
  *
