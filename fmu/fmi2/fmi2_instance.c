@@ -288,7 +288,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     }
     if (TRACING(inst)) {
         glue_log(inst, fmi2OK, LOG_CALLS, "fmi2SetDebugLogging(loggingOn=%d, nCategories=%zu)",
-                    loggingOn, nCategories);
+                 loggingOn, nCategories);
     }
     if (nCategories == 0) {
         inst->logging_on = loggingOn ? 1 : 0;
@@ -307,9 +307,9 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
         }
         if (found == 0) {
             glue_log(inst, fmi2Warning, LOG_WARNING,
-                        "fmi2SetDebugLogging: unknown log category \"%s\" ignored (known: "
-                        "logStatusWarning, logStatusError, logCalls, logAll)",
-                        categories[i] != NULL ? categories[i] : "(NULL)");
+                     "fmi2SetDebugLogging: unknown log category \"%s\" ignored (known: "
+                     "logStatusWarning, logStatusError, logCalls, logAll)",
+                     categories[i] != NULL ? categories[i] : "(NULL)");
             status = fmi2Warning;
         }
         bits |= found;
@@ -420,7 +420,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     reset_to_defaults(inst);
     if (TRACING(inst)) {
         glue_log(inst, fmi2OK, LOG_CALLS, "fmi2Instantiate(instanceName=\"%s\", GUID=\"%s\") -> %p",
-                    instanceName, fmuGUID, (void *)inst);
+                 instanceName, fmuGUID, (void *)inst);
     }
     return inst;
 }
@@ -450,16 +450,16 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     }
     if (TRACING(inst)) {
         glue_log(inst, fmi2OK, LOG_CALLS,
-                    "fmi2SetupExperiment(toleranceDefined=%d, tolerance=%g, startTime=%.17g, "
-                    "stopTimeDefined=%d, stopTime=%.17g)",
-                    toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
+                 "fmi2SetupExperiment(toleranceDefined=%d, tolerance=%g, startTime=%.17g, "
+                 "stopTimeDefined=%d, stopTime=%.17g)",
+                 toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
     }
     if (!isfinite(startTime)) {
         return glue_fail(inst, CALL_SETUP_EXPERIMENT, "startTime = %g is not finite", startTime);
     }
     if (stopTimeDefined && !(isfinite(stopTime) && stopTime >= startTime)) {
         return glue_fail(inst, CALL_SETUP_EXPERIMENT, "stopTime = %g must be finite and >= startTime = %.17g",
-                    stopTime, startTime);
+                         stopTime, startTime);
     }
     inst->start_time = startTime;
     inst->time = startTime;
@@ -468,38 +468,36 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     return fmi2OK;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+/* fmi2Enter/ExitInitializationMode: the model's part, then the next state. */
+static fmi2Status initialization_step(fmi2Component c, CallId call,
+                                      int (*model_part)(ModelData *, char *, size_t),
+                                      const char *what, FmiState next)
 {
-    Instance *inst = glue_begin(c, CALL_ENTER_INITIALIZATION_MODE);
+    Instance *inst = glue_begin(c, call);
     if (inst == NULL) {
         return fmi2Error;
     }
     if (TRACING(inst)) {
-        glue_log(inst, fmi2OK, LOG_CALLS, "fmi2EnterInitializationMode");
+        glue_log(inst, fmi2OK, LOG_CALLS, "%s", glue_call_name(call));
     }
     glue_clear_msg(inst);
-    if (model_enter_initialization(inst->model, inst->msg, sizeof inst->msg) != 0) {
-        return glue_model_failed(inst, CALL_ENTER_INITIALIZATION_MODE, "entering initialization");
+    if (model_part(inst->model, inst->msg, sizeof inst->msg) != 0) {
+        return glue_model_failed(inst, call, what);
     }
-    inst->state = ST_INITIALIZATION;
+    inst->state = next;
     return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c)
+{
+    return initialization_step(c, CALL_ENTER_INITIALIZATION_MODE, model_enter_initialization,
+                               "entering initialization", ST_INITIALIZATION);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 {
-    Instance *inst = glue_begin(c, CALL_EXIT_INITIALIZATION_MODE);
-    if (inst == NULL) {
-        return fmi2Error;
-    }
-    if (TRACING(inst)) {
-        glue_log(inst, fmi2OK, LOG_CALLS, "fmi2ExitInitializationMode");
-    }
-    glue_clear_msg(inst);
-    if (model_exit_initialization(inst->model, inst->msg, sizeof inst->msg) != 0) {
-        return glue_model_failed(inst, CALL_EXIT_INITIALIZATION_MODE, "initialization");
-    }
-    inst->state = ST_STEP_COMPLETE;
-    return fmi2OK;
+    return initialization_step(c, CALL_EXIT_INITIALIZATION_MODE, model_exit_initialization,
+                               "initialization", ST_STEP_COMPLETE);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c)

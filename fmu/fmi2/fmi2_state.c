@@ -108,6 +108,22 @@ static fmi2Status unknown_state(Instance *inst, CallId call, fmi2FMUstate state)
     return glue_fail(inst, call, "FMUstate %p was not created by this instance or was already freed", state);
 }
 
+/* The copy that fmi2GetFMUstate or fmi2DeSerializeFMUstate writes into: `given` if
+   it is not NULL (the standard lets the importer reuse a state), else a new one. */
+static fmi2Status target_snapshot(Instance *inst, CallId call, fmi2FMUstate given, Snapshot **out)
+{
+    if (given != NULL) {
+        *out = find_snapshot(inst, given);
+        return *out != NULL ? fmi2OK : unknown_state(inst, call, given);
+    }
+    *out = new_snapshot(inst);
+    if (*out == NULL) {
+        return glue_fail(inst, call, "out of memory for an FMU state of %zu bytes",
+                         SNAPSHOT_MODEL_OFFSET + inst->model_size);
+    }
+    return fmi2OK;
+}
+
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     Instance *inst = glue_begin(c, CALL_GET_FMU_STATE);
@@ -118,17 +134,8 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
         return glue_fail(inst, CALL_GET_FMU_STATE, "FMUstate is NULL");
     }
     Snapshot *s;
-    if (*FMUstate != NULL) {
-        s = find_snapshot(inst, *FMUstate); /* reuse the copy given */
-        if (s == NULL) {
-            return unknown_state(inst, CALL_GET_FMU_STATE, *FMUstate);
-        }
-    } else {
-        s = new_snapshot(inst);
-        if (s == NULL) {
-            return glue_fail(inst, CALL_GET_FMU_STATE, "out of memory for an FMU state of %zu bytes",
-                        SNAPSHOT_MODEL_OFFSET + inst->model_size);
-        }
+    if (target_snapshot(inst, CALL_GET_FMU_STATE, *FMUstate, &s) != fmi2OK) {
+        return fmi2Error;
     }
     s->state = inst->state;
     s->time = inst->time;
@@ -139,7 +146,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
     *FMUstate = s;
     if (TRACING(inst)) {
         glue_log(inst, fmi2OK, LOG_CALLS, "fmi2GetFMUstate -> %p (state %s, time %.17g)", (void *)s,
-                    glue_state_name(s->state), s->time);
+                 glue_state_name(s->state), s->time);
     }
     return fmi2OK;
 }
@@ -165,7 +172,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
     inst->stop_time_defined = s->stop_time_defined;
     if (TRACING(inst)) {
         glue_log(inst, fmi2OK, LOG_CALLS, "fmi2SetFMUstate(%p) (state %s, time %.17g)", FMUstate,
-                    glue_state_name(s->state), s->time);
+                 glue_state_name(s->state), s->time);
     }
     return fmi2OK;
 }
@@ -291,7 +298,7 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     }
     if (size < needed) {
         return glue_fail(inst, CALL_SERIALIZE_FMU_STATE,
-                    "buffer of %zu bytes is too small, %zu needed (see fmi2SerializedFMUstateSize)", size, needed);
+                         "buffer of %zu bytes is too small, %zu needed (see fmi2SerializedFMUstateSize)", size, needed);
     }
     unsigned char *blob = (unsigned char *)serializedState;
     const uint32_t version = BLOB_VERSION;
@@ -376,20 +383,11 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     const char *problem = blob != NULL ? blob_problem(inst, blob, size) : "empty";
     if (problem != NULL) {
         return glue_fail(inst, CALL_DESERIALIZE_FMU_STATE, "serialised FMU state rejected (%zu bytes): %s", size,
-                    problem);
+                         problem);
     }
     Snapshot *s;
-    if (*FMUstate != NULL) {
-        s = find_snapshot(inst, *FMUstate);
-        if (s == NULL) {
-            return unknown_state(inst, CALL_DESERIALIZE_FMU_STATE, *FMUstate);
-        }
-    } else {
-        s = new_snapshot(inst);
-        if (s == NULL) {
-            return glue_fail(inst, CALL_DESERIALIZE_FMU_STATE, "out of memory for an FMU state of %zu bytes",
-                        SNAPSHOT_MODEL_OFFSET + inst->model_size);
-        }
+    if (target_snapshot(inst, CALL_DESERIALIZE_FMU_STATE, *FMUstate, &s) != fmi2OK) {
+        return fmi2Error;
     }
     int32_t state, stop_defined;
     get(blob, OFF_STATE, &state, 4);

@@ -37,7 +37,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
         return fmi2Error;
     }
     return glue_fail(inst, CALL_GET_DIRECTIONAL_DERIVATIVE,
-                "not provided by %s (providesDirectionalDerivative=\"false\")", model_identifier());
+                     "not provided by %s (providesDirectionalDerivative=\"false\")", model_identifier());
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -52,7 +52,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
         return fmi2Error;
     }
     return glue_fail(inst, CALL_SET_REAL_INPUT_DERIVATIVES,
-                "not supported: %s cannot interpolate inputs (canInterpolateInputs=\"false\")", model_identifier());
+                     "not supported: %s cannot interpolate inputs (canInterpolateInputs=\"false\")", model_identifier());
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -67,8 +67,8 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
         return fmi2Error;
     }
     return glue_fail(inst, CALL_GET_REAL_OUTPUT_DERIVATIVES,
-                "not supported: %s provides no output derivatives (maxOutputDerivativeOrder=\"0\")",
-                model_identifier());
+                     "not supported: %s provides no output derivatives (maxOutputDerivativeOrder=\"0\")",
+                     model_identifier());
 }
 
 /* ------------------------------------------------------------------------ */
@@ -87,7 +87,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     const double h = communicationStepSize;
     if (TRACING(inst)) {
         glue_log(inst, fmi2OK, LOG_CALLS, "fmi2DoStep(currentCommunicationPoint=%.17g, communicationStepSize=%.17g)",
-                    t, h);
+                 t, h);
     }
     if (!isfinite(t)) {
         return glue_fail(inst, CALL_DO_STEP, "currentCommunicationPoint = %g is not finite", t);
@@ -98,13 +98,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
     const double tolerance = 1e-9 * fmax(1.0, fabs(inst->time));
     if (fabs(t - inst->time) > tolerance) {
         return glue_fail(inst, CALL_DO_STEP,
-                    "currentCommunicationPoint = %.17g does not match the FMU's time %.17g "
-                    "(the end of the last step; difference %g > tolerance %g)",
-                    t, inst->time, t - inst->time, tolerance);
+                         "currentCommunicationPoint = %.17g does not match the FMU's time %.17g "
+                         "(the end of the last step; difference %g > tolerance %g)",
+                         t, inst->time, t - inst->time, tolerance);
     }
     if (inst->stop_time_defined && t + h > inst->stop_time + tolerance) {
         return glue_fail(inst, CALL_DO_STEP, "the step from %.17g by %.17g would end after stopTime = %.17g", t, h,
-                    inst->stop_time);
+                         inst->stop_time);
     }
     memcpy(inst->backup, inst->model, inst->model_size);
     glue_clear_msg(inst);
@@ -112,7 +112,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         memcpy(inst->model, inst->backup, inst->model_size); /* keep the last good values */
         if (inst->msg[0] == '\0') {
             return glue_fail(inst, CALL_DO_STEP, "step from t = %.17g by h = %.17g failed (the model gave no reason)", t,
-                        h);
+                             h);
         }
         return glue_fail(inst, CALL_DO_STEP, "step from t = %.17g by h = %.17g failed: %s", t, h, inst->msg);
     }
@@ -135,16 +135,8 @@ fmi2Status fmi2CancelStep(fmi2Component c)
 /* Status inquiry                                                            */
 /* ------------------------------------------------------------------------ */
 
-static fmi2Status status_kind_check(Instance *inst, CallId call, fmi2StatusKind s, const void *value)
-{
-    if (value == NULL) {
-        return glue_fail(inst, call, "value is NULL");
-    }
-    if ((int)s < (int)fmi2DoStepStatus || (int)s > (int)fmi2Terminated) {
-        return glue_fail(inst, call, "unknown fmi2StatusKind %d", (int)s);
-    }
-    return fmi2OK;
-}
+/* No status kind: what fmi2GetIntegerStatus and fmi2GetStringStatus answer. */
+#define NO_KIND (-1)
 
 static fmi2Status not_available(Instance *inst, CallId call, fmi2StatusKind s)
 {
@@ -152,64 +144,68 @@ static fmi2Status not_available(Instance *inst, CallId call, fmi2StatusKind s)
     static const char *const KIND_NAMES[] = {"fmi2DoStepStatus", "fmi2PendingStatus", "fmi2LastSuccessfulTime",
                                              "fmi2Terminated"};
     glue_log(inst, fmi2Discard, LOG_WARNING, "%s: status kind %s is not available from this function",
-                glue_call_name(call), KIND_NAMES[s]);
+             glue_call_name(call), KIND_NAMES[s]);
     return fmi2Discard;
+}
+
+/* The common part of the status inquiry: fmi2OK (and *inst) when `call` may answer
+   kind s, which is the one kind `answered`; fmi2Discard for another known kind;
+   fmi2Error for a bad call. */
+static fmi2Status inquire(fmi2Component c, CallId call, fmi2StatusKind s, const void *value,
+                          int answered, Instance **inst)
+{
+    *inst = glue_begin(c, call);
+    if (*inst == NULL) {
+        return fmi2Error;
+    }
+    if (value == NULL) {
+        return glue_fail(*inst, call, "value is NULL");
+    }
+    if ((int)s < (int)fmi2DoStepStatus || (int)s > (int)fmi2Terminated) {
+        return glue_fail(*inst, call, "unknown fmi2StatusKind %d", (int)s);
+    }
+    return (int)s == answered ? fmi2OK : not_available(*inst, call, s);
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value)
 {
-    Instance *inst = glue_begin(c, CALL_GET_STATUS);
-    if (inst == NULL || status_kind_check(inst, CALL_GET_STATUS, s, value) != fmi2OK) {
-        return fmi2Error;
+    Instance *inst;
+    const fmi2Status status = inquire(c, CALL_GET_STATUS, s, value, fmi2DoStepStatus, &inst);
+    if (status == fmi2OK) {
+        /* Steps are synchronous: the last fmi2DoStep has completed. */
+        *value = inst->state == ST_STEP_FAILED ? fmi2Discard : fmi2OK;
     }
-    if (s != fmi2DoStepStatus) {
-        return not_available(inst, CALL_GET_STATUS, s);
-    }
-    /* Steps are synchronous: the last fmi2DoStep has completed. */
-    *value = inst->state == ST_STEP_FAILED ? fmi2Discard : fmi2OK;
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value)
 {
-    Instance *inst = glue_begin(c, CALL_GET_REAL_STATUS);
-    if (inst == NULL || status_kind_check(inst, CALL_GET_REAL_STATUS, s, value) != fmi2OK) {
-        return fmi2Error;
+    Instance *inst;
+    const fmi2Status status = inquire(c, CALL_GET_REAL_STATUS, s, value, fmi2LastSuccessfulTime, &inst);
+    if (status == fmi2OK) {
+        *value = inst->time;
     }
-    if (s != fmi2LastSuccessfulTime) {
-        return not_available(inst, CALL_GET_REAL_STATUS, s);
-    }
-    *value = inst->time;
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value)
 {
-    Instance *inst = glue_begin(c, CALL_GET_INTEGER_STATUS);
-    if (inst == NULL || status_kind_check(inst, CALL_GET_INTEGER_STATUS, s, value) != fmi2OK) {
-        return fmi2Error;
-    }
-    return not_available(inst, CALL_GET_INTEGER_STATUS, s); /* FMI 2.0 defines no Integer status */
+    Instance *inst;
+    return inquire(c, CALL_GET_INTEGER_STATUS, s, value, NO_KIND, &inst); /* FMI 2.0 defines none */
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value)
 {
-    Instance *inst = glue_begin(c, CALL_GET_BOOLEAN_STATUS);
-    if (inst == NULL || status_kind_check(inst, CALL_GET_BOOLEAN_STATUS, s, value) != fmi2OK) {
-        return fmi2Error;
+    Instance *inst;
+    const fmi2Status status = inquire(c, CALL_GET_BOOLEAN_STATUS, s, value, fmi2Terminated, &inst);
+    if (status == fmi2OK) {
+        *value = fmi2False; /* the model never asks to end the simulation */
     }
-    if (s != fmi2Terminated) {
-        return not_available(inst, CALL_GET_BOOLEAN_STATUS, s);
-    }
-    *value = fmi2False; /* the model never asks to end the simulation */
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value)
 {
-    Instance *inst = glue_begin(c, CALL_GET_STRING_STATUS);
-    if (inst == NULL || status_kind_check(inst, CALL_GET_STRING_STATUS, s, value) != fmi2OK) {
-        return fmi2Error;
-    }
-    return not_available(inst, CALL_GET_STRING_STATUS, s); /* no asynchronous step is ever pending */
+    Instance *inst;
+    return inquire(c, CALL_GET_STRING_STATUS, s, value, NO_KIND, &inst); /* never a pending step */
 }

@@ -56,65 +56,66 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         }
         if (TRACING(inst)) {
             glue_log(inst, fmi2OK, LOG_CALLS, "fmi2GetReal: %s (vr %u) = %.17g",
-                        variable_name(MODEL_TYPE_REAL, vr[i]), vr[i], value[i]);
+                     variable_name(MODEL_TYPE_REAL, vr[i]), vr[i], value[i]);
         }
+    }
+    return fmi2OK;
+}
+
+/* fmi2GetInteger and fmi2GetBoolean: the model keeps both as int. */
+static fmi2Status get_ints(fmi2Component c, CallId call, int type, const fmi2ValueReference vr[],
+                           size_t nvr, int value[])
+{
+    const int boolean = (type == MODEL_TYPE_BOOLEAN);
+    Instance *inst = glue_begin(c, call);
+    if (inst == NULL || null_arrays(inst, call, nvr, vr, value)) {
+        return fmi2Error;
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        glue_clear_msg(inst);
+        int v = 0;
+        const int rc = boolean ? model_get_boolean(inst->model, vr[i], &v, inst->msg, sizeof inst->msg)
+                               : model_get_integer(inst->model, vr[i], &v, inst->msg, sizeof inst->msg);
+        if (rc != 0) {
+            return glue_model_failed(inst, call, boolean ? "reading a Boolean" : "reading an Integer");
+        }
+        value[i] = boolean ? (v ? fmi2True : fmi2False) : v;
+        if (TRACING(inst)) {
+            glue_log(inst, fmi2OK, LOG_CALLS, "%s: %s (vr %u) = %d", glue_call_name(call),
+                     variable_name(type, vr[i]), vr[i], value[i]);
+        }
+    }
+    return fmi2OK;
+}
+
+/* fmi2GetString and fmi2SetString: there are no String variables. */
+static fmi2Status no_strings(fmi2Component c, CallId call, const fmi2ValueReference vr[], size_t nvr,
+                             const void *value)
+{
+    Instance *inst = glue_begin(c, call);
+    if (inst == NULL || null_arrays(inst, call, nvr, vr, value)) {
+        return fmi2Error;
+    }
+    if (nvr > 0) {
+        return glue_fail(inst, call, "value reference %u: %s has no String variables", vr[0],
+                         model_identifier());
     }
     return fmi2OK;
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
 {
-    Instance *inst = glue_begin(c, CALL_GET_INTEGER);
-    if (inst == NULL || null_arrays(inst, CALL_GET_INTEGER, nvr, vr, value)) {
-        return fmi2Error;
-    }
-    for (size_t i = 0; i < nvr; i++) {
-        glue_clear_msg(inst);
-        int v = 0;
-        if (model_get_integer(inst->model, vr[i], &v, inst->msg, sizeof inst->msg) != 0) {
-            return glue_model_failed(inst, CALL_GET_INTEGER, "reading an Integer");
-        }
-        value[i] = v;
-        if (TRACING(inst)) {
-            glue_log(inst, fmi2OK, LOG_CALLS, "fmi2GetInteger: %s (vr %u) = %d",
-                        variable_name(MODEL_TYPE_INTEGER, vr[i]), vr[i], v);
-        }
-    }
-    return fmi2OK;
+    return get_ints(c, CALL_GET_INTEGER, MODEL_TYPE_INTEGER, vr, nvr, value);
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
 {
-    Instance *inst = glue_begin(c, CALL_GET_BOOLEAN);
-    if (inst == NULL || null_arrays(inst, CALL_GET_BOOLEAN, nvr, vr, value)) {
-        return fmi2Error;
-    }
-    for (size_t i = 0; i < nvr; i++) {
-        glue_clear_msg(inst);
-        int v = 0;
-        if (model_get_boolean(inst->model, vr[i], &v, inst->msg, sizeof inst->msg) != 0) {
-            return glue_model_failed(inst, CALL_GET_BOOLEAN, "reading a Boolean");
-        }
-        value[i] = v ? fmi2True : fmi2False;
-        if (TRACING(inst)) {
-            glue_log(inst, fmi2OK, LOG_CALLS, "fmi2GetBoolean: %s (vr %u) = %d",
-                        variable_name(MODEL_TYPE_BOOLEAN, vr[i]), vr[i], value[i]);
-        }
-    }
-    return fmi2OK;
+    return get_ints(c, CALL_GET_BOOLEAN, MODEL_TYPE_BOOLEAN, vr, nvr, value);
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
 {
-    Instance *inst = glue_begin(c, CALL_GET_STRING);
-    if (inst == NULL || null_arrays(inst, CALL_GET_STRING, nvr, vr, value)) {
-        return fmi2Error;
-    }
-    if (nvr > 0) {
-        return glue_fail(inst, CALL_GET_STRING, "value reference %u: %s has no String variables", vr[0],
-                    model_identifier());
-    }
-    return fmi2OK;
+    return no_strings(c, CALL_GET_STRING, vr, nvr, value);
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
@@ -126,14 +127,14 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     for (size_t i = 0; i < nvr; i++) {
         if (!isfinite(value[i])) {
             return glue_fail(inst, CALL_SET_REAL, "%s (value reference %u): value %g rejected, NaN and Inf are not allowed",
-                        variable_name(MODEL_TYPE_REAL, vr[i]), vr[i], value[i]);
+                             variable_name(MODEL_TYPE_REAL, vr[i]), vr[i], value[i]);
         }
     }
     const int phase = model_phase(inst->state);
     for (size_t i = 0; i < nvr; i++) {
         if (TRACING(inst)) {
             glue_log(inst, fmi2OK, LOG_CALLS, "fmi2SetReal: %s (vr %u) = %.17g",
-                        variable_name(MODEL_TYPE_REAL, vr[i]), vr[i], value[i]);
+                     variable_name(MODEL_TYPE_REAL, vr[i]), vr[i], value[i]);
         }
         glue_clear_msg(inst);
         if (model_set_real(inst->model, vr[i], value[i], phase, inst->msg, sizeof inst->msg) != 0) {
@@ -143,56 +144,43 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     return fmi2OK;
 }
 
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
+/* fmi2SetInteger and fmi2SetBoolean (Booleans normalised to 0/1). */
+static fmi2Status set_ints(fmi2Component c, CallId call, int type, const fmi2ValueReference vr[],
+                           size_t nvr, const int value[])
 {
-    Instance *inst = glue_begin(c, CALL_SET_INTEGER);
-    if (inst == NULL || null_arrays(inst, CALL_SET_INTEGER, nvr, vr, value)) {
+    const int boolean = (type == MODEL_TYPE_BOOLEAN);
+    Instance *inst = glue_begin(c, call);
+    if (inst == NULL || null_arrays(inst, call, nvr, vr, value)) {
         return fmi2Error;
     }
     const int phase = model_phase(inst->state);
     for (size_t i = 0; i < nvr; i++) {
+        const int v = boolean ? (value[i] ? 1 : 0) : value[i];
         if (TRACING(inst)) {
-            glue_log(inst, fmi2OK, LOG_CALLS, "fmi2SetInteger: %s (vr %u) = %d",
-                        variable_name(MODEL_TYPE_INTEGER, vr[i]), vr[i], value[i]);
+            glue_log(inst, fmi2OK, LOG_CALLS, "%s: %s (vr %u) = %d", glue_call_name(call),
+                     variable_name(type, vr[i]), vr[i], v);
         }
         glue_clear_msg(inst);
-        if (model_set_integer(inst->model, vr[i], value[i], phase, inst->msg, sizeof inst->msg) != 0) {
-            return glue_model_failed(inst, CALL_SET_INTEGER, "setting an Integer");
+        const int rc = boolean ? model_set_boolean(inst->model, vr[i], v, phase, inst->msg, sizeof inst->msg)
+                               : model_set_integer(inst->model, vr[i], v, phase, inst->msg, sizeof inst->msg);
+        if (rc != 0) {
+            return glue_model_failed(inst, call, boolean ? "setting a Boolean" : "setting an Integer");
         }
     }
     return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
+{
+    return set_ints(c, CALL_SET_INTEGER, MODEL_TYPE_INTEGER, vr, nvr, value);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
-    Instance *inst = glue_begin(c, CALL_SET_BOOLEAN);
-    if (inst == NULL || null_arrays(inst, CALL_SET_BOOLEAN, nvr, vr, value)) {
-        return fmi2Error;
-    }
-    const int phase = model_phase(inst->state);
-    for (size_t i = 0; i < nvr; i++) {
-        const int v = value[i] ? 1 : 0;
-        if (TRACING(inst)) {
-            glue_log(inst, fmi2OK, LOG_CALLS, "fmi2SetBoolean: %s (vr %u) = %d",
-                        variable_name(MODEL_TYPE_BOOLEAN, vr[i]), vr[i], v);
-        }
-        glue_clear_msg(inst);
-        if (model_set_boolean(inst->model, vr[i], v, phase, inst->msg, sizeof inst->msg) != 0) {
-            return glue_model_failed(inst, CALL_SET_BOOLEAN, "setting a Boolean");
-        }
-    }
-    return fmi2OK;
+    return set_ints(c, CALL_SET_BOOLEAN, MODEL_TYPE_BOOLEAN, vr, nvr, value);
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
 {
-    Instance *inst = glue_begin(c, CALL_SET_STRING);
-    if (inst == NULL || null_arrays(inst, CALL_SET_STRING, nvr, vr, value)) {
-        return fmi2Error;
-    }
-    if (nvr > 0) {
-        return glue_fail(inst, CALL_SET_STRING, "value reference %u: %s has no String variables", vr[0],
-                    model_identifier());
-    }
-    return fmi2OK;
+    return no_strings(c, CALL_SET_STRING, vr, nvr, value);
 }

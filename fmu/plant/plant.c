@@ -9,6 +9,8 @@
 #include <stdio.h>
 #include <string.h>
 
+/* Room for state_name of any int i, so gcc can tell that its snprintf never truncates. */
+#define STATE_NAME_SIZE 24
 
 /* "eta[2]", "nu[4]" or "f[1]" for state index i. */
 static void state_name(int i, char *buf, size_t n)
@@ -20,17 +22,6 @@ static void state_name(int i, char *buf, size_t n)
     } else {
         snprintf(buf, n, "f[%d]", i - 12);
     }
-}
-
-static int first_non_finite(const double *x, int count)
-{
-    int i;
-    for (i = 0; i < count; ++i) {
-        if (!isfinite(x[i])) {
-            return i;
-        }
-    }
-    return -1;
 }
 
 int plant_init(Plant *pl, const VehicleParams *p, char *msg, size_t n)
@@ -49,7 +40,7 @@ int plant_set_state(Plant *pl, const double eta[6], const double nu[6], const do
                     char *msg, size_t n)
 {
     double x[VEH_MAX_STATE];
-    char name[16];
+    char name[STATE_NAME_SIZE];
     int i, bad;
     for (i = 0; i < 6; ++i) {
         x[i] = eta[i];
@@ -58,7 +49,7 @@ int plant_set_state(Plant *pl, const double eta[6], const double nu[6], const do
     for (i = 12; i < pl->n_state; ++i) {
         x[i] = (f != NULL) ? f[i - 12] : 0.0;
     }
-    bad = first_non_finite(x, pl->n_state);
+    bad = vehicle_first_non_finite(x, pl->n_state);
     if (bad >= 0) {
         state_name(bad, name, sizeof name);
         vehicle_message(msg, n, "%s: must be finite", name);
@@ -289,7 +280,7 @@ int plant_advance(Plant *pl, const double *f_cmd, const double w[6], const Plant
     const VehicleModel *v = &pl->vehicle;
     const int nt = v->p.n_thrusters;
     double x[VEH_MAX_STATE], h_last;
-    char name[16];
+    char name[STATE_NAME_SIZE];
     long n_whole, n_steps, k;
     int i, bad, rc;
 
@@ -337,7 +328,7 @@ int plant_advance(Plant *pl, const double *f_cmd, const double w[6], const Plant
                     k, x[4]);
             return PLANT_ERR_PITCH;
         }
-        bad = first_non_finite(x, pl->n_state);
+        bad = vehicle_first_non_finite(x, pl->n_state);
         if (bad >= 0) {
             state_name(bad, name, sizeof name);
             vehicle_message(msg, n, "%s: the plant state is not finite after substep %ld (diverged)",

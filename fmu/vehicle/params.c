@@ -39,8 +39,7 @@ void vehicle_append(char *buf, size_t n, size_t *used, const char *fmt, ...)
     }
 }
 
-/* The index of the first element of x that is not finite, or -1. */
-static int first_non_finite(const double *x, int count)
+int vehicle_first_non_finite(const double *x, int count)
 {
     int i;
     for (i = 0; i < count; ++i) {
@@ -69,7 +68,7 @@ static int finite_scalar(const char *where, double x, char *msg, size_t n)
 
 static int finite_vector(const char *where, const double *x, int count, char *msg, size_t n)
 {
-    const int i = first_non_finite(x, count);
+    const int i = vehicle_first_non_finite(x, count);
     if (i >= 0) {
         vehicle_message(msg, n, "%s: must be finite, got %g for %s", where, x[i],
                         element_name(count, i));
@@ -95,7 +94,7 @@ int vehicle_validate(const VehicleParams *p, char *msg, size_t n)
         vehicle_message(msg, n, "mass: must be positive, got %.17g", p->mass);
         return VEH_ERR_PARAM;
     }
-    k = first_non_finite(&p->inertia[0][0], 9);
+    k = vehicle_first_non_finite(&p->inertia[0][0], 9);
     if (k >= 0) {
         vehicle_message(msg, n, "inertia: must be finite, got %g for I_%s%s",
                         p->inertia[k / 3][k % 3], AXIS_NAMES[k / 3], AXIS_NAMES[k % 3]);

@@ -216,6 +216,9 @@ void vehicle_applied_wrench(const VehicleModel *v, const double *f, double tau[6
 /* Wrap an angle to (-pi, pi] exactly as satsta.angles.wrap_angle; NaN for non-finite. */
 double vehicle_wrap_angle(double a);
 
+/* The index of the first element of x[0 .. count) that is not finite, or -1. */
+int vehicle_first_non_finite(const double *x, int count);
+
 /* out = a x for a 6x6 matrix, summed in index order (numpy's order for 6x6 @ 6). */
 void vehicle_mat6_vec(const double a[6][6], const double x[6], double out[6]);
 
