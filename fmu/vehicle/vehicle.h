@@ -3,7 +3,9 @@
  * validation, the derived constants (M_RB, M, M^-1, B, B^+), kinematics J(eta)
  * of eq. (2), the body-frame model of eq. (1) (also in a water current), the
  * earth-frame terms of eq. (3), thruster allocation with force limits and the
- * first-order thruster lag.
+ * first-order thruster lag. One file per subject implements it: params.c,
+ * linalg.c, kinematics.c, dynamics.c and thrusters.c (what they share beyond
+ * this header is in vehicle_internal.h).
  *
  * This is the C mirror of the Python reference satsta/{kinematics, dynamics,
  * thrusters, vehicle, angles}.py: same formulas, same order of operations
