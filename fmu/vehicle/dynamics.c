@@ -273,8 +273,8 @@ int vehicle_earth_terms(const VehicleModel *v, const double eta[6], const double
     }
     /* C_eta's body part: C(nu) - M J^-1 J_dot. */
     vehicle_coriolis(v, nu, c);
-    vehicle_mat6_mul(v->M, CM6(out->J_inv), m_jinv);
-    vehicle_mat6_mul(CM6(m_jinv), CM6(j_dot), corr);
+    mat6_mul(v->M, CM6(out->J_inv), m_jinv);
+    mat6_mul(CM6(m_jinv), CM6(j_dot), corr);
     for (i = 0; i < 6; ++i) {
         for (k = 0; k < 6; ++k) {
             c[i][k] -= corr[i][k];
@@ -283,12 +283,12 @@ int vehicle_earth_terms(const VehicleModel *v, const double eta[6], const double
     vehicle_damping(v, nu, d);
     vehicle_restoring(v, eta, g);
 
-    vehicle_mat6_tmul(CM6(out->J_inv), v->M, tmp); /* J^-T M J^-1 */
-    vehicle_mat6_mul(CM6(tmp), CM6(out->J_inv), out->M);
-    vehicle_mat6_tmul(CM6(out->J_inv), CM6(c), tmp); /* J^-T C_body J^-1 */
-    vehicle_mat6_mul(CM6(tmp), CM6(out->J_inv), out->C);
-    vehicle_mat6_tmul(CM6(out->J_inv), CM6(d), tmp); /* J^-T D J^-1 */
-    vehicle_mat6_mul(CM6(tmp), CM6(out->J_inv), out->D);
-    vehicle_mat6_tvec(CM6(out->J_inv), g, out->g); /* J^-T g */
+    mat6_tmul(CM6(out->J_inv), v->M, tmp); /* J^-T M J^-1 */
+    mat6_mul(CM6(tmp), CM6(out->J_inv), out->M);
+    mat6_tmul(CM6(out->J_inv), CM6(c), tmp); /* J^-T C_body J^-1 */
+    mat6_mul(CM6(tmp), CM6(out->J_inv), out->C);
+    mat6_tmul(CM6(out->J_inv), CM6(d), tmp); /* J^-T D J^-1 */
+    mat6_mul(CM6(tmp), CM6(out->J_inv), out->D);
+    mat6_tvec(CM6(out->J_inv), g, out->g); /* J^-T g */
     return VEH_OK;
 }

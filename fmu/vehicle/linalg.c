@@ -1,7 +1,8 @@
 /*
- * linalg.c - the small dense linear algebra of the vehicle model: 6x6 products,
- * the inverse of M, positive definiteness, and the pseudo-inverse and rank of the
- * configuration matrix B; S(a) and a x b in 3-D.
+ * linalg.c - the small dense linear algebra of the vehicle model: the inverse of
+ * M, positive definiteness, the pseudo-inverse and rank of the configuration
+ * matrix B, transposes, S(a) and a x b in 3-D. The products that the hot paths
+ * inline are static inline functions in vehicle_internal.h.
  *
  * Where numpy uses LAPACK (inv, pinv, eigvalsh, matrix_rank) these are small
  * fixed-size routines that agree to rounding:
@@ -24,35 +25,6 @@
 #include <math.h>
 #include <string.h>
 
-void vehicle_mat6_mul(const double a[6][6], const double b[6][6], double out[6][6])
-{
-    int i, j, k;
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j < 6; ++j) {
-            double s = 0.0;
-            for (k = 0; k < 6; ++k) {
-                s += a[i][k] * b[k][j];
-            }
-            out[i][j] = s;
-        }
-    }
-}
-
-/* out = a^T b */
-void vehicle_mat6_tmul(const double a[6][6], const double b[6][6], double out[6][6])
-{
-    int i, j, k;
-    for (i = 0; i < 6; ++i) {
-        for (j = 0; j < 6; ++j) {
-            double s = 0.0;
-            for (k = 0; k < 6; ++k) {
-                s += a[k][i] * b[k][j];
-            }
-            out[i][j] = s;
-        }
-    }
-}
-
 void vehicle_mat6_vec(const double a[6][6], const double x[6], double out[6])
 {
     int i, k;
@@ -73,19 +45,6 @@ void vehicle_mat6_transpose(const double a[6][6], double out[6][6])
         for (k = 0; k < 6; ++k) {
             out[k][i] = a[i][k];
         }
-    }
-}
-
-/* out = a^T x */
-void vehicle_mat6_tvec(const double a[6][6], const double x[6], double out[6])
-{
-    int i, k;
-    for (i = 0; i < 6; ++i) {
-        double s = 0.0;
-        for (k = 0; k < 6; ++k) {
-            s += a[k][i] * x[k];
-        }
-        out[i] = s;
     }
 }
 
