@@ -1,9 +1,9 @@
 /*
  * laws.c - the four tracking laws (see laws.h), operation for operation as
  * satsta/laws.py: Sat-STA, eqs. (9)-(13); nominal STA, eqs. (37)-(39);
- * adaptive STA, eqs. (38), (40)-(41) as docs/errata.md reads (40) and (41); PID
- * with model feed-forward, eq. (42). The errata of docs/errata.md apply: u is the
- * body-frame tau (eqs. (7), (10)), eta_d_ddot in the bracket of (10),
+ * adaptive STA, eqs. (38), (40)-(41), with (40) read as docs/errata.md, eq. (40)
+ * says; PID with model feed-forward, eq. (42). The errata of docs/errata.md apply:
+ * u is the body-frame tau (eqs. (7) and (10)), eta_d_ddot in the bracket of (10),
  * element-wise (11), Gamma e_dot in (37), +Kp e + Ki int e + Kd e_dot in (42).
  */
 #include "laws.h"
@@ -228,8 +228,7 @@ static void sta(LawController *c, const double sigma[6], double u[6])
     }
 }
 
-/* u of eq. (38) with the adaptive gains of eqs. (40)-(41) (docs/errata.md, eqs. (40)
- * and (41)). */
+/* u of eq. (38) with the adaptive gains of eqs. (40)-(41) (docs/errata.md, eq. (40)). */
 static void asta(LawController *c, const double sigma[6], double u[6])
 {
     const double *omega = c->gains.value[LAW_GAIN_OMEGA];
@@ -337,8 +336,8 @@ int laws_sample(LawController *c, const double eta[6], const double eta_dot[6],
         } else {
             asta(c, sigma, u);
         }
-        /* eq. (10) (and (37)) as docs/errata.md, eq. (10) corrects it: eta_d_ddot in the
-         * bracket, u is the body-frame tau.
+        /* eq. (10) (and (37)) as docs/errata.md, eqs. (7) and (10) correct it: eta_d_ddot
+         * in the bracket, u is the body-frame tau.
          * G^-1 (a - F) = J^T M_eta (a - F) = J^T [M_eta a + (C_eta + D_eta) eta_dot + g_eta].
          * An uncontrolled DOF gets no desired acceleration: its coupling into the
          * controlled ones through M_eta is left to the disturbance d. */

@@ -39,7 +39,8 @@ typedef enum {
     LAW_GAIN_K2,        /* K2 of eqs. (12), (39)                     sat-sta, sta */
     LAW_GAIN_K3,        /* leakage K3 of eq. (12)                    sat-sta */
     LAW_GAIN_DELTA,     /* saturation level delta of eq. (13)        sat-sta */
-    LAW_GAIN_OMEGA,     /* adaptive STA, eqs. (40)-(41)              asta (docs/errata.md) */
+    LAW_GAIN_OMEGA,     /* adaptive STA, eqs. (40)-(41)              asta */
+                        /* (40) as docs/errata.md, eq. (40) reads it */
     LAW_GAIN_ZETA,
     LAW_GAIN_EPSILON,
     LAW_GAIN_BETA,
