@@ -1,7 +1,7 @@
 """Helpers shared by tests/test_fmu_importers.py, tests/test_fmu_robustness.py and
 benchmarks/bench_fmus.py: the installed FMUs unpacked once, FMU instances driven by raw
 ctypes calls with a logger of their own (as cosim/master.py does), the reference run
-through fmpy, the C host program tests/fmu_host.c, and the property-based run that the
+through fmpy, the C host program tests/c/fmu_host.c, and the property-based run that the
 robustness tests execute in a child process.
 
 Nothing here knows a model beyond its model description, except the fixed inputs of the
@@ -30,16 +30,25 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import (
     FMU2Slave,
     defaultCallbacks,
+    fmi2Boolean,
+    fmi2Byte,
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
+    fmi2Component,
     fmi2CoSimulation,
     fmi2FMUstate,
+    fmi2Integer,
+    fmi2Real,
+    fmi2Status,
+    fmi2String,
+    fmi2Type,
+    fmi2ValueReference,
 )
 
 from cosim.fmu_files import FmuNotFoundError, fmu_path
 
 ROOT = Path(__file__).resolve().parents[1]
-HOST_SOURCE = ROOT / "tests" / "fmu_host.c"
+HOST_SOURCE = ROOT / "tests" / "c" / "fmu_host.c"
 FMI2_INCLUDE = Path(fmpy.__file__).parent / "c-code"
 FMU_NAMES = ("AUVController", "AUVPlant")
 
@@ -146,12 +155,54 @@ def scratch_dir(prefix: str) -> Path:
 
 # ---- instances on raw ctypes calls --------------------------------------------------------
 
+_P = ctypes.POINTER
+_VRS, _SIZE = _P(fmi2ValueReference), ctypes.c_size_t
+#: (restype, argtypes) of the FMI 2.0 functions the tests call raw.
+FMI2_SIGNATURES: dict[str, tuple[Any, list[Any]]] = {
+    "fmi2Instantiate": (fmi2Component, [fmi2String, fmi2Type, fmi2String, fmi2String,
+                                        _P(fmi2CallbackFunctions), fmi2Boolean, fmi2Boolean]),
+    "fmi2FreeInstance": (None, [fmi2Component]),
+    "fmi2SetupExperiment": (fmi2Status, [fmi2Component, fmi2Boolean, fmi2Real, fmi2Real,
+                                         fmi2Boolean, fmi2Real]),
+    "fmi2EnterInitializationMode": (fmi2Status, [fmi2Component]),
+    "fmi2ExitInitializationMode": (fmi2Status, [fmi2Component]),
+    "fmi2Terminate": (fmi2Status, [fmi2Component]),
+    "fmi2Reset": (fmi2Status, [fmi2Component]),
+    "fmi2GetReal": (fmi2Status, [fmi2Component, _VRS, _SIZE, _P(fmi2Real)]),
+    "fmi2SetReal": (fmi2Status, [fmi2Component, _VRS, _SIZE, _P(fmi2Real)]),
+    "fmi2SetInteger": (fmi2Status, [fmi2Component, _VRS, _SIZE, _P(fmi2Integer)]),
+    "fmi2SetBoolean": (fmi2Status, [fmi2Component, _VRS, _SIZE, _P(fmi2Boolean)]),
+    "fmi2DoStep": (fmi2Status, [fmi2Component, fmi2Real, fmi2Real, fmi2Boolean]),
+    "fmi2GetFMUstate": (fmi2Status, [fmi2Component, _P(fmi2FMUstate)]),
+    "fmi2SetFMUstate": (fmi2Status, [fmi2Component, fmi2FMUstate]),
+    "fmi2FreeFMUstate": (fmi2Status, [fmi2Component, _P(fmi2FMUstate)]),
+    "fmi2SerializedFMUstateSize": (fmi2Status, [fmi2Component, fmi2FMUstate, _P(_SIZE)]),
+    "fmi2SerializeFMUstate": (fmi2Status, [fmi2Component, fmi2FMUstate, _P(fmi2Byte), _SIZE]),
+    "fmi2DeSerializeFMUstate": (fmi2Status, [fmi2Component, _P(fmi2Byte), _SIZE,
+                                             _P(fmi2FMUstate)]),
+}
+
+
+def fmi2_functions(dll: ctypes.CDLL) -> dict[str, Any]:
+    """The functions of :data:`FMI2_SIGNATURES` from a loaded FMU library (an FMU2Slave's
+    ``dll``), typed once, for raw calls that return the status and raise nothing. ``dll[name]``
+    makes a new function object, so the ones fmpy typed for its own methods stay as they are.
+    """
+    out = {}
+    for name, (restype, argtypes) in FMI2_SIGNATURES.items():
+        fn = dll[name]
+        fn.restype, fn.argtypes = restype, argtypes
+        out[name] = fn
+    return out
+
 
 @functools.cache
-def _library(unzipdir: str, identifier: str, guid: str, library: str | None) -> FMU2Slave:
-    """One loaded library per FMU binary: fmpy's FMU2Slave supplies the typed functions."""
-    return FMU2Slave(guid=guid, unzipDirectory=unzipdir, modelIdentifier=identifier,
-                     libraryPath=library, instanceName="loader")
+def _library(unzipdir: str, identifier: str, guid: str,
+             library: str | None) -> tuple[FMU2Slave, dict[str, Any]]:
+    """One loaded library per FMU binary (loaded by fmpy's FMU2Slave) and its typed functions."""
+    slave = FMU2Slave(guid=guid, unzipDirectory=unzipdir, modelIdentifier=identifier,
+                      libraryPath=library, instanceName="loader")
+    return slave, fmi2_functions(slave.dll)
 
 
 class Instance:
@@ -165,9 +216,8 @@ class Instance:
                  library: Path | None = None) -> None:
         self.u = u
         self.log: list[tuple[int, str, str]] = []
-        self.slave = _library(str(u.dir), u.identifier, u.guid,
-                              None if library is None else str(library))
-        self.fns = self.slave._functions
+        self.slave, self.fns = _library(str(u.dir), u.identifier, u.guid,
+                                        None if library is None else str(library))
         self._logger = fmi2CallbackLoggerTYPE(self._on_log)
         self.callbacks = fmi2CallbackFunctions()
         self.callbacks.logger = self._logger
@@ -311,23 +361,23 @@ def run_sequence(u: Unpacked, start_values: Mapping[str, Any], steps: int, h: fl
 
 @functools.cache
 def host_binary(opt: str = "-O2") -> Path:
-    """tests/fmu_host.c compiled with gcc (once per process)."""
+    """tests/c/fmu_host.c compiled with gcc (once per process)."""
     gcc = shutil.which("gcc")
     if gcc is None:
-        raise RuntimeError("gcc is needed to build tests/fmu_host.c")
+        raise RuntimeError("gcc is needed to build tests/c/fmu_host.c")
     out = scratch_dir("host_") / "fmu_host"
     cmd = [gcc, "-std=c11", "-Wall", "-Wextra", "-Werror", "-pedantic", opt, "-g",
            f"-I{FMI2_INCLUDE}", str(HOST_SOURCE), "-o", str(out), "-ldl"]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
-        raise RuntimeError(f"compiling tests/fmu_host.c failed:\n{' '.join(cmd)}\n{proc.stderr}")
+        raise RuntimeError(f"compiling tests/c/fmu_host.c failed:\n{' '.join(cmd)}\n{proc.stderr}")
     return out
 
 
 def host_command(u: Unpacked, start_values: Mapping[str, Any], steps: int, h: float,
                  outputs: Sequence[str] | None = None, library: Path | None = None,
                  cycles: int = 1, quiet: bool = False, timing: bool = False) -> list[str]:
-    """The command line of tests/fmu_host.c for this run (start values by value reference)."""
+    """The command line of tests/c/fmu_host.c for this run (start values by value reference)."""
     cmd = [str(host_binary()), str(library or u.library), u.guid, "-n", str(steps),
            "-h", repr(float(h))]
     for name, value in start_values.items():

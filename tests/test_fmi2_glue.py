@@ -1,6 +1,6 @@
 """Tests of the generic FMI 2.0 co-simulation glue (fmu/fmi2) on the test model.
 
-The first-order test model (fmu/testmodel: dx/dt = (k*u - x)/T, exact update
+The first-order test model (tests/c/testmodel: dx/dt = (k*u - x)/T, exact update
 over each step) is built into a real FMU in a temporary directory: the glue
 and the model are compiled with gcc into binaries/<platform>/Fmi2GlueTest.so
 and zipped with modelDescription.xml and the sources. The FMU is then checked
@@ -52,11 +52,15 @@ pytestmark = pytest.mark.skipif(
 
 ROOT = Path(__file__).resolve().parents[1]
 GLUE_DIR = ROOT / "fmu" / "fmi2"
-TESTMODEL_DIR = ROOT / "fmu" / "testmodel"
+# The glue, as fmu/CMakeLists.txt builds it into every FMU.
+GLUE_SOURCES = sorted(GLUE_DIR.glob("fmi2_*.c"))
+GLUE_HEADERS = (GLUE_DIR / "fmi2_glue.h", GLUE_DIR / "model_interface.h")
+TESTMODEL_DIR = ROOT / "tests" / "c" / "testmodel"
+HOST_SOURCE = ROOT / "tests" / "c" / "fmu_host.c"
 MODEL_IDENTIFIER = "Fmi2GlueTest"
 CFLAGS = ["-shared", "-fPIC", "-std=c11", "-Wall", "-Wextra", "-Werror", "-O2"]
 
-# Value references of the test model (fmu/testmodel/testmodel.c).
+# Value references of the test model (tests/c/testmodel/testmodel.c).
 VR = {"T": 1, "x0": 2, "k": 3, "x_max": 4, "u": 5, "x": 6}
 VR_STEPS = 10
 VR_HOLD = 20
@@ -92,6 +96,12 @@ def run_checked(cmd: list[str | Path], **kwargs) -> subprocess.CompletedProcess:
     return proc
 
 
+def source_files(model_description: Path) -> list[str]:
+    """The files of <CoSimulation><SourceFiles>."""
+    md = fmpy.read_model_description(str(model_description))
+    return md.buildConfigurations[0].sourceFileSets[0].sourceFiles
+
+
 @dataclass(frozen=True)
 class BuiltFMU:
     directory: Path  # the FMU's extracted layout
@@ -109,14 +119,15 @@ def built(tmp_path_factory) -> BuiltFMU:
     binaries = root / "binaries" / fmpy.platform
     sources.mkdir(parents=True)
     binaries.mkdir(parents=True)
-    for src in (GLUE_DIR / "fmi2_glue.c", GLUE_DIR / "model_interface.h",
-                TESTMODEL_DIR / "testmodel.c"):
+    for src in (*GLUE_SOURCES, *GLUE_HEADERS, TESTMODEL_DIR / "testmodel.c"):
         shutil.copy2(src, sources)
     shutil.copy2(TESTMODEL_DIR / "modelDescription.xml", root)
     library = binaries / (MODEL_IDENTIFIER + fmpy.sharedLibraryExtension)
-    # Built from the copies in sources/, so the shipped sources are known to compile.
+    # Built from the copies in sources/ that <SourceFiles> names, as an importer builds a
+    # source FMU, so the shipped sources and the list are known to be complete.
+    listed = source_files(root / "modelDescription.xml")
     run_checked(["gcc", *CFLAGS, f"-I{fmi2_include_dir()}", f"-I{sources}",
-                 sources / "fmi2_glue.c", sources / "testmodel.c", "-o", library, "-lm"])
+                 *[sources / f for f in listed], "-o", library, "-lm"])
     fmu_path = tmp / f"{MODEL_IDENTIFIER}.fmu"
     with zipfile.ZipFile(fmu_path, "w", zipfile.ZIP_DEFLATED) as zf:
         for path in sorted(root.rglob("*")):
@@ -251,6 +262,15 @@ def test_library_exports_exactly_the_fmi2_cs_functions(built):
     out = run_checked(["nm", "-D", "--defined-only", built.library]).stdout
     exported = {line.split()[-1] for line in out.splitlines() if " T " in line}
     assert exported == FMI2_CS_FUNCTIONS  # no model_* symbols, no ME functions
+    defined = {line.split()[-1] for line in out.splitlines()}
+    assert not {n for n in defined if n.startswith(("glue_", "model_"))}  # hidden helpers
+
+
+def test_source_files_list_every_c_file_of_sources(built):
+    listed = source_files(built.directory / "modelDescription.xml")
+    shipped = sorted(p.name for p in (built.directory / "sources").glob("*.c"))
+    assert sorted(listed) == shipped
+    assert {p.name for p in GLUE_SOURCES} <= set(listed)
 
 
 def test_model_description_log_categories_are_the_glues(make, built):
@@ -285,13 +305,15 @@ def test_simulate_fmu_gives_the_exact_first_order_response(built):
 
 
 def test_c_host_without_python_runs_the_fmu(built, tmp_path):
-    host = tmp_path / "host_main"
-    run_checked(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-O2",
-                 f"-I{fmi2_include_dir()}", TESTMODEL_DIR / "host_main.c", "-o", host, "-ldl"])
-    out = run_checked([host, built.library, built.guid]).stdout
-    assert out.startswith("x=")
-    x = float(out.strip().removeprefix("x="))
-    assert x == pytest.approx(1.0 - math.exp(-1.0), rel=1e-12)  # T = 1, k = 1, u = 1, t = 1
+    host = tmp_path / "fmu_host"
+    run_checked(["gcc", "-std=c11", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2",
+                 f"-I{fmi2_include_dir()}", HOST_SOURCE, "-o", host, "-ldl"])
+    # 100 steps of 10 ms with u = 1, printing x after the last: "<k> <t> <x>"
+    out = run_checked([host, built.library, built.guid, "-n", "100", "-h", "0.01",
+                       "-r", f"{VR['u']}=1", "-o", str(VR["x"]), "-q"]).stdout
+    k, t, x = out.split()
+    assert int(k) == 100 and float(t) == pytest.approx(1.0, rel=1e-15)
+    assert float(x) == pytest.approx(1.0 - math.exp(-1.0), rel=1e-12)  # T = 1, k = 1, t = 1
     bad = subprocess.run([str(host), str(built.library), "{not-the-guid}"],
                          capture_output=True, text=True)
     assert bad.returncode == 1

@@ -8,7 +8,7 @@ Each FMU (AUVController, AUVPlant) runs
 2. in libcosim (the Open Simulation Platform's engine, through ``libcosimpy``): the same
    sequence gives the same outputs (bit for bit for the controller's sampled law, to 1e-12 for
    the plant's integrated state);
-3. in tests/fmu_host.c, a plain C host compiled here with gcc, which dlopens the FMU's binary
+3. in tests/c/fmu_host.c, a plain C host compiled here with gcc, which dlopens the FMU's binary
    with no Python in its process: the printed outputs equal fmpy's bit for bit.
 
 The source-code FMU rebuilt from its ``sources/`` with ``fmpy.build.build_platform_binary``
@@ -178,6 +178,16 @@ def test_c_host_reports_a_failing_call(fmu):
 
 
 # ---- the source-code FMU --------------------------------------------------------------------
+
+
+def test_source_files_are_the_c_files_of_sources(fmu):
+    """<SourceFiles> names every C file shipped in sources/ and nothing else: an importer
+    compiles the list, so a file missing from it is an unresolved symbol at load time."""
+    listed = fmu.md.buildConfigurations[0].sourceFileSets[0].sourceFiles
+    shipped = sorted(p.relative_to(fmu.dir / "sources").as_posix()
+                     for p in (fmu.dir / "sources").rglob("*.c"))
+    assert sorted(listed) == shipped
+    assert len(listed) == len(set(listed))
 
 
 @pytest.fixture

@@ -1,10 +1,10 @@
 /*
  * laws.c - the four tracking laws (see laws.h), operation for operation as
  * satsta/laws.py: Sat-STA, eqs. (9)-(13); nominal STA, eqs. (37)-(39);
- * adaptive STA, eqs. (38), (40)-(41) read as NOTES.md section 2; PID with model
- * feed-forward, eq. (42). The errata of NOTES.md section 1 apply (u is the
- * body-frame tau, eta_d_ddot in the bracket of (10), element-wise (11), Gamma
- * e_dot in (37), +Kp e + Ki int e + Kd e_dot in (42)).
+ * adaptive STA, eqs. (38), (40)-(41), with (40) read as docs/errata.md, eq. (40)
+ * says; PID with model feed-forward, eq. (42). The errata of docs/errata.md apply:
+ * u is the body-frame tau (eqs. (7) and (10)), eta_d_ddot in the bracket of (10),
+ * element-wise (11), Gamma e_dot in (37), +Kp e + Ki int e + Kd e_dot in (42).
  */
 #include "laws.h"
 
@@ -101,32 +101,32 @@ int laws_check_gains(int law, const LawGains *gains, const int mask[6], char *ms
         const double *arr = gains->value[ids[k]];
         /* Every gain of sat-sta, sta and asta must be positive; the PID's >= 0. */
         const int positive = (law != LAW_PID);
-        char list[300], dofs[40];
-        size_t used = 0;
+        char dofs[40], values[200];
+        size_t used = 0, used_values = 0;
         int bad = 0;
         for (i = 0; i < 6; ++i) {
             if (!isfinite(arr[i])) {
-                vehicle_message(msg, n, "%s.%s: expected 6 finite values", LAW_NAMES[law],
-                        GAIN_NAMES[ids[k]]);
+                vehicle_message(msg, n,
+                        "%s.%s: expected 6 finite values, got %g (DOF index [%d])",
+                        LAW_NAMES[law], GAIN_NAMES[ids[k]], arr[i], i);
                 return LAW_ERR_GAIN;
             }
         }
-        dofs[0] = '\0';
+        dofs[0] = values[0] = '\0';
         for (i = 0; i < 6; ++i) {
             const int is_bad = positive ? (arr[i] <= 0.0) : (arr[i] < 0.0);
             if (is_bad && mask[i]) {
-                int w = snprintf(dofs + used, sizeof dofs - used, "%s%d", bad ? ", " : "", i);
-                if (w > 0 && (size_t)w < sizeof dofs - used) {
-                    used += (size_t)w;
-                }
+                vehicle_append(dofs, sizeof dofs, &used, "%s%d", bad ? ", " : "", i);
+                vehicle_append(values, sizeof values, &used_values, "%s%.17g", bad ? ", " : "",
+                               arr[i]);
                 bad = 1;
             }
         }
         if (bad) {
-            vehicle_format_list(arr, 6, list, sizeof list);
-            vehicle_message(msg, n, "%s.%s: must be %s on the controlled DOFs, got %s (DOF index [%s])",
+            vehicle_message(msg, n,
+                    "%s.%s: must be %s on the controlled DOFs, got [%s] (DOF index [%s])",
                     LAW_NAMES[law], GAIN_NAMES[ids[k]], positive ? "positive" : "non-negative",
-                    list, dofs);
+                    values, dofs);
             return LAW_ERR_GAIN;
         }
     }
@@ -149,7 +149,6 @@ void laws_reset(LawController *c)
 int laws_init(LawController *c, int law, const LawGains *gains, const int mask[6],
               double period, const VehicleModel *estimate, char *msg, size_t n)
 {
-    char num[40];
     int i;
 
     if (law < 0 || law >= LAW_COUNT) {
@@ -163,8 +162,7 @@ int laws_init(LawController *c, int law, const LawGains *gains, const int mask[6
         }
     }
     if (!(isfinite(period) && period > 0.0)) {
-        vehicle_format_double(period, num, sizeof num);
-        vehicle_message(msg, n, "period: must be positive and finite, got %s", num);
+        vehicle_message(msg, n, "period: must be positive and finite, got %.17g", period);
         return LAW_ERR_GAIN;
     }
     if (laws_check_gains(law, gains, mask, msg, n) != LAW_OK) {
@@ -185,7 +183,8 @@ int laws_init(LawController *c, int law, const LawGains *gains, const int mask[6
     return LAW_OK;
 }
 
-/* u_sat of eqs. (11), (13), element-wise (errata), and the update of Lambda by eq. (12). */
+/* u_sat of eqs. (11), (13), element-wise (docs/errata.md, eq. (11)), and the update of
+ * Lambda by eq. (12). */
 static void sat_sta(LawController *c, const double sigma[6], double u[6])
 {
     const double *k1 = c->gains.value[LAW_GAIN_K1];
@@ -229,7 +228,7 @@ static void sta(LawController *c, const double sigma[6], double u[6])
     }
 }
 
-/* u of eq. (38) with the adaptive gains of eqs. (40)-(41) (NOTES.md section 2). */
+/* u of eq. (38) with the adaptive gains of eqs. (40)-(41) (docs/errata.md, eq. (40)). */
 static void asta(LawController *c, const double sigma[6], double u[6])
 {
     const double *omega = c->gains.value[LAW_GAIN_OMEGA];
@@ -263,9 +262,7 @@ static int check_input(const char *name, const double x[6], char *msg, size_t n)
     int i;
     for (i = 0; i < 6; ++i) {
         if (!isfinite(x[i])) {
-            char num[40];
-            vehicle_format_double(x[i], num, sizeof num);
-            vehicle_message(msg, n, "%s[%d]: must be finite, got %s", name, i, num);
+            vehicle_message(msg, n, "%s[%d]: must be finite, got %g", name, i, x[i]);
             return 0;
         }
     }
@@ -311,7 +308,8 @@ int laws_sample(LawController *c, const double eta[6], const double eta_dot[6],
     }
 
     if (c->law == LAW_PID) {
-        /* tau_eta of eq. (42), errata: D_eta eta_d_dot and +Kp e + Ki int e + Kd e_dot. */
+        /* tau_eta of eq. (42) (docs/errata.md, eq. (42)): D_eta eta_d_dot and
+         * +Kp e + Ki int e + Kd e_dot. */
         const double *kp = c->gains.value[LAW_GAIN_KP];
         const double *ki = c->gains.value[LAW_GAIN_KI];
         const double *kd = c->gains.value[LAW_GAIN_KD];
@@ -338,7 +336,8 @@ int laws_sample(LawController *c, const double eta[6], const double eta_dot[6],
         } else {
             asta(c, sigma, u);
         }
-        /* eq. (10) (and (37)), errata: eta_d_ddot in the bracket, u is the body-frame tau.
+        /* eq. (10) (and (37)) as docs/errata.md, eqs. (7) and (10) correct it: eta_d_ddot
+         * in the bracket, u is the body-frame tau.
          * G^-1 (a - F) = J^T M_eta (a - F) = J^T [M_eta a + (C_eta + D_eta) eta_dot + g_eta].
          * An uncontrolled DOF gets no desired acceleration: its coupling into the
          * controlled ones through M_eta is left to the disturbance d. */

@@ -3,7 +3,9 @@
  * validation, the derived constants (M_RB, M, M^-1, B, B^+), kinematics J(eta)
  * of eq. (2), the body-frame model of eq. (1) (also in a water current), the
  * earth-frame terms of eq. (3), thruster allocation with force limits and the
- * first-order thruster lag.
+ * first-order thruster lag. One file per subject implements it: params.c,
+ * linalg.c, kinematics.c, dynamics.c and thrusters.c (what they share beyond
+ * this header is in vehicle_internal.h).
  *
  * This is the C mirror of the Python reference satsta/{kinematics, dynamics,
  * thrusters, vehicle, angles}.py: same formulas, same order of operations
@@ -11,7 +13,7 @@
  * maximum sizes; every struct is plain data without pointers, so it can be
  * copied with memcpy (FMU state save/restore). Knows nothing of FMI.
  *
- * Conventions (ARCHITECTURE.md): SI units, radians, NED earth frame,
+ * Conventions (docs/conventions.md): SI units, radians, NED earth frame,
  * eta = [x, y, z, phi, theta, psi], nu = [u, v, w, p, q, r],
  * tau = [X, Y, Z, K, M, N]. Matrices are row-major double[rows][cols].
  *
@@ -116,9 +118,10 @@ typedef struct {
 
 /* ---- parameters ---------------------------------------------------------- */
 
-/* Check every parameter as satsta.vehicle._validate does, in the same order and
- * with the same messages (field name first, e.g. "mass: must be positive, got
- * -1.0"). Returns VEH_OK or VEH_ERR_PARAM. */
+/* Check every parameter as satsta.vehicle._validate does, in the same order; the
+ * message names the field, says why and gives the offending value ("mass: must be
+ * positive, got -1"). Returns VEH_OK, VEH_ERR_PARAM, or VEH_ERR_NUMERIC when the
+ * SVD of the configuration matrix does not converge. */
 int vehicle_validate(const VehicleParams *p, char *msg, size_t n);
 
 /* Validate p and derive M, M^-1, B and B^+ into *v. On error *v is unspecified. */
@@ -215,6 +218,9 @@ void vehicle_applied_wrench(const VehicleModel *v, const double *f, double tau[6
 /* Wrap an angle to (-pi, pi] exactly as satsta.angles.wrap_angle; NaN for non-finite. */
 double vehicle_wrap_angle(double a);
 
+/* The index of the first element of x[0 .. count) that is not finite, or -1. */
+int vehicle_first_non_finite(const double *x, int count);
+
 /* out = a x for a 6x6 matrix, summed in index order (numpy's order for 6x6 @ 6). */
 void vehicle_mat6_vec(const double a[6][6], const double x[6], double out[6]);
 
@@ -224,9 +230,11 @@ void vehicle_mat6_vec(const double a[6][6], const double x[6], double out[6]);
 __attribute__((format(printf, 3, 4)))
 #endif
 void vehicle_message(char *msg, size_t n, const char *fmt, ...);
-/* Format x as Python's repr(float) does ("1.0", "0.1", "1e-07", "nan"). */
-void vehicle_format_double(double x, char *buf, size_t n);
-/* Format n values as a Python list of floats, "[1.0, 2.0]". */
-void vehicle_format_list(const double *x, int count, char *buf, size_t n);
+/* printf at the end of the text in buf (capacity n > 0, *used characters so far),
+ * for a message assembled piece by piece; what does not fit is dropped. */
+#if defined(__GNUC__)
+__attribute__((format(printf, 4, 5)))
+#endif
+void vehicle_append(char *buf, size_t n, size_t *used, const char *fmt, ...);
 
 #endif /* SATSTA_VEHICLE_H */
