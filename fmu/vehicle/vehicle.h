@@ -8,7 +8,7 @@
  * this header is in vehicle_internal.h).
  *
  * This is the C mirror of the Python reference satsta/{kinematics, dynamics,
- * thrusters, vehicle, angles}.py: same formulas, same order of operations
+ * thrusters, vehicle, conventions}.py: same formulas, same order of operations
  * where it matters for rounding. Pure functions, no globals, no heap, fixed
  * maximum sizes; every struct is plain data without pointers, so it can be
  * copied with memcpy (FMU state save/restore). Knows nothing of FMI.
@@ -215,7 +215,7 @@ void vehicle_applied_wrench(const VehicleModel *v, const double *f, double tau[6
 
 /* ---- helpers shared with the laws and the plant --------------------------- */
 
-/* Wrap an angle to (-pi, pi] exactly as satsta.angles.wrap_angle; NaN for non-finite. */
+/* Wrap an angle to (-pi, pi] exactly as satsta.conventions.wrap_angle; NaN for non-finite. */
 double vehicle_wrap_angle(double a);
 
 /* The index of the first element of x[0 .. count) that is not finite, or -1. */
