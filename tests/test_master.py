@@ -14,16 +14,11 @@ import numpy as np
 import pytest
 
 from cosim import stepper
+from cosim.blocks import Connection, FmuBlock, PythonBlock, TableBlock
 from cosim.fmu_files import fmu_path
+from cosim.fmu_instance import CosimError, read_fmu
 from cosim.fmu_params import controller_parameters, vehicle_parameters
-from cosim.master import (
-    Connection,
-    CosimError,
-    Cosimulation,
-    FmuBlock,
-    PythonBlock,
-    TableBlock,
-)
+from cosim.master import Cosimulation
 from satsta.kinematics import jacobian
 from satsta.laws import Controller
 from satsta.plant import rk4_step
@@ -35,6 +30,14 @@ MASK = np.array([0, 0, 1, 0, 0, 1], bool)
 REF = [f"{p}[{i}]" for p in ("eta_d", "eta_d_dot", "eta_d_ddot") for i in range(1, 7)]
 PLANT = [f"{p}[{i}]" for p in ("eta", "eta_dot") for i in range(1, 7)]
 TAU = [f"tau_cmd[{i}]" for i in range(1, 7)]
+
+
+def _fmu_libraries_loaded(sim: Cosimulation) -> bool:
+    """Whether a shared library of the system's FMUs is still mapped into this process."""
+    dirs = {str(read_fmu(b.fmu, b.name).unzip_dir) for b in sim.blocks
+            if isinstance(b, FmuBlock)}
+    with open("/proc/self/maps") as maps:
+        return any(d in line for line in maps for d in dirs)
 
 
 def _system(vehicle, gains, law, *, order="gauss-seidel", dt=0.01, ctrl_step=0.05,
@@ -111,6 +114,8 @@ def test_an_fmu_error_names_block_time_and_reason_and_keeps_the_results(leonard,
     kept = info.value.result  # every complete row before the failure
     assert kept is not None and kept.t[-1] == pytest.approx(2.04) and len(kept.t) == 205
     assert np.all(np.isfinite(kept.values))
+    # the failed instance refuses fmi2Terminate, and is freed all the same
+    assert not _fmu_libraries_loaded(sim)
 
 
 def test_bad_system_descriptions_are_rejected(leonard, gains):
@@ -150,7 +155,7 @@ def test_a_python_block_exception_surfaces_and_frees_the_fmus(leonard, gains):
     sim, _ = _system(leonard, gains, "sat-sta", raise_at=1.0)
     with pytest.raises(ZeroDivisionError, match=r"plant block gave up at 1\.0"):
         sim.run(3.0)
-    assert all(f.slave.component is None for f in sim._fmus if f is not None)
+    assert not _fmu_libraries_loaded(sim)
     # the FMU instances were freed: the same system runs again from the start
     with pytest.raises(ZeroDivisionError, match=r"gave up at 1\.0"):
         sim.run(3.0)
@@ -161,8 +166,15 @@ def test_a_python_block_exception_surfaces_and_frees_the_fmus(leonard, gains):
 def test_progress_is_reported_every_1000_macro_steps(leonard, gains):
     sim, _ = _system(leonard, gains, "pid")
     seen: list[float] = []
-    result = sim.run(25.0, progress=seen.append)
+    loaded: list[bool] = []
+
+    def progress(t: float) -> None:
+        seen.append(t)
+        loaded.append(_fmu_libraries_loaded(sim))
+
+    result = sim.run(25.0, progress=progress)
     assert seen == pytest.approx([0.0, 10.0, 20.0])
+    assert all(loaded) and not _fmu_libraries_loaded(sim)  # loaded for the run only
     plain, _ = _system(leonard, gains, "pid")
     np.testing.assert_array_equal(result.values, plain.run(25.0).values)
 
@@ -227,7 +239,7 @@ def test_ctrl_c_stops_a_run_with_python_blocks_and_frees_the_fmus(leonard, gains
         sim.run(5.0)
     assert calls["after"] == 0  # stopped at the next block step
     assert signal.getsignal(signal.SIGINT) is before  # the handler is restored
-    assert all(f.slave.component is None for f in sim._fmus if f is not None)
+    assert not _fmu_libraries_loaded(sim)
 
 
 def test_the_stepper_takes_only_arrays_of_its_own_type():
