@@ -104,12 +104,12 @@ class Cosimulation:
         self._models = [read_fmu(b.fmu, b.name) if isinstance(b, FmuBlock) else None
                         for b in self.blocks]
         layout = signal_layout(self.blocks, self._models, connections, record)
-        sources = connect(self.blocks, self._models, connections, layout)
+        self._sources = connect(self.blocks, self._models, connections, layout)
         self.layout = layout.names
         self.index = layout.index
-        self._ports = {i: fmu_ports(i, b, self._models[i], layout, sources)
+        self._ports = {i: fmu_ports(i, b, self._models[i], layout, self._sources)
                        for i, b in enumerate(self.blocks) if isinstance(b, FmuBlock)}
-        self._py_in = {i: python_inputs(b, sources)
+        self._py_in = {i: python_inputs(b, self._sources)
                        for i, b in enumerate(self.blocks) if isinstance(b, PythonBlock)}
         self._py_out = {i: layout.block_slice(i, b) for i, b in enumerate(self.blocks)
                         if not isinstance(b, FmuBlock)}
