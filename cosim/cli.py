@@ -88,7 +88,7 @@ def _cmd_gains_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_reference(args: argparse.Namespace) -> int:
-    from cosim.tables import metrics_table
+    from cosim.report import metrics_table
     from satsta.metrics import tracking_metrics
     from satsta.reference import compare_laws
     from satsta.trajectory import nominal_depth_yaw
@@ -110,7 +110,7 @@ def _cmd_reference(args: argparse.Namespace) -> int:
           f"{vehicle.control_period:g} s\n")
     print(table)
     if args.out is not None:
-        from cosim.files import write_text_atomic
+        from cosim.report.files import write_text_atomic
 
         args.out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(args.out / "reference_metrics.md", table + "\n")
@@ -163,7 +163,7 @@ def _print_tables(results) -> None:
 
 def _cmd_run(args: argparse.Namespace) -> int:
 
-    from cosim.files import write_bytes_atomic
+    from cosim.report.files import write_bytes_atomic
     from cosim.report import (
         estimate_figure,
         has_estimates,
@@ -173,7 +173,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         write_metrics_json,
         write_run_csv,
     )
-    from cosim.tables import metrics_table
+    from cosim.report import metrics_table
 
     s = _scenario(args.scenario)
     law = args.law or s.law
@@ -257,8 +257,8 @@ def _loop_line(label: str, a) -> str:
 def _cmd_pid_design(args: argparse.Namespace) -> int:
     from types import SimpleNamespace
 
-    from cosim import pid_figures
-    from cosim.files import write_bytes_atomic
+    from cosim.report import pid_figures
+    from cosim.report.files import write_bytes_atomic
     from cosim.report import png_bytes
     from satsta import pid_design as pd
     from satsta.loop_analysis import law_loop

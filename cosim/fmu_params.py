@@ -167,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{HEADER} is stale: run python -m cosim.fmu_params", file=sys.stderr)
             return 1
         return 0
-    from cosim.files import write_text_atomic
+    from cosim.report.files import write_text_atomic
 
     write_text_atomic(HEADER, text)
     print(f"wrote {HEADER}")

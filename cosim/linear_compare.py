@@ -964,7 +964,7 @@ def write_compare_linear(
     Files: ``compare_linear_step.png``, ``compare_linear_freq_z.png``,
     ``compare_linear_freq_psi.png``, ``compare_linear.md``, ``compare_linear.json``.
     """
-    from cosim.files import write_bytes_atomic, write_text_atomic
+    from cosim.report.files import write_bytes_atomic, write_text_atomic
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -21,9 +21,8 @@ from cosim.fmu_files import fmu_path
 from cosim.fmu_params import controller_parameters, vehicle_parameters
 from cosim.master import Connection, CosimResult, Cosimulation, FmuBlock, TableBlock
 from cosim.navigation import NAV_OUT, SIGNALS_IN, navigation_block
-from cosim.report import RunResult
+from cosim.results import RunResult
 from cosim.scenario import Scenario, ScenarioError
-from satsta.design import design_gains, load_design
 
 DOF6 = range(1, 7)
 REF_OUT = [f"{p}[{i}]" for p in ("eta_d", "eta_d_dot", "eta_d_ddot") for i in DOF6]
@@ -53,6 +52,10 @@ def plant_parameters(s: Scenario) -> dict[str, float | int | bool]:
 
 def scenario_gains(s: Scenario) -> dict[str, object]:
     """The four laws' gains for the scenario's estimated vehicle, by the one design procedure."""
+    # satsta.design places the PID's poles with python-control, which imports
+    # matplotlib: loaded when gains are designed, not with the runner.
+    from satsta.design import design_gains, load_design
+
     return design_gains(s.controller_vehicle, load_design(s.gains))
 
 
@@ -129,7 +132,7 @@ _MAIN = ([f"plant.eta[{i}]" for i in DOF6] + [f"ref.eta_d[{i}]" for i in DOF6]
 
 
 def run_law(s: Scenario, law: str, **kwargs: Any) -> RunResult:
-    """Run scenario ``s`` with ``law`` and return it as a report :class:`RunResult`.
+    """Run scenario ``s`` with ``law`` and return it as a :class:`cosim.results.RunResult`.
 
     The recorded command is the earth-frame wrench J⁻ᵀτ at each sample, the input
     the paper plots and integrates in INT (44).

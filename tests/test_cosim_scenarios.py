@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from cosim.cli import main
-from cosim.report import RunResult
+from cosim.results import RunResult
 from cosim.runner import run_law, scenario_gains
 from cosim.scenario import Push, Scenario, load_scenario, scenario_names
 from satsta.conventions import wrap_angle

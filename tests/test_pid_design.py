@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from cosim import pid_figures
+from cosim.report import pid_figures
 from satsta import pid_design as pd
 from satsta.laws import Controller, PidGains
 from satsta.linear import discretize, linearize, operating_point

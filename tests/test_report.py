@@ -13,13 +13,11 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_hex
 
-from cosim import report
-from cosim.files import write_bytes_atomic, write_text_atomic
 from cosim.report import (
     LAW_COLORS,
+    LAW_TITLES,
     PAPER,
-    RunResult,
-    metrics,
+    metrics_table,
     scenario_figure,
     table2_markdown,
     table3_markdown,
@@ -28,6 +26,9 @@ from cosim.report import (
     write_report,
     write_run_csv,
 )
+from cosim.report.files import write_bytes_atomic, write_text_atomic
+from cosim.results import RunResult, depth_yaw, metrics
+from satsta.conventions import wrap_angle
 
 LAWS = ("sta", "sat-sta", "asta", "pid")
 
@@ -112,7 +113,7 @@ def test_constant_error_gives_rmse_equal_to_its_magnitude() -> None:
     run = RunResult("nominal", "sta", t, eta_d - e, eta_d, np.zeros((t.size, 6)))
     m = metrics(run)
     np.testing.assert_allclose(m.rmse, np.abs(e), rtol=1e-12)
-    assert report.depth_yaw(m).rmse_psi_deg == pytest.approx(math.degrees(0.03), rel=1e-12)
+    assert depth_yaw(m).rmse_psi_deg == pytest.approx(math.degrees(0.03), rel=1e-12)
     np.testing.assert_array_equal(m.int, np.zeros(6))
 
 
@@ -123,7 +124,7 @@ def test_yaw_error_is_wrapped_across_pi() -> None:
     eta_d[:, 5] = math.pi - 0.01
     eta[:, 5] = -math.pi + 0.01  # 0.02 rad away across the cut, not 2π − 0.02
     m = metrics(RunResult("nominal", "sta", t, eta, eta_d, np.zeros((t.size, 6))))
-    assert report.depth_yaw(m).rmse_psi_deg == pytest.approx(math.degrees(0.02), rel=1e-9)
+    assert depth_yaw(m).rmse_psi_deg == pytest.approx(math.degrees(0.02), rel=1e-9)
 
 
 def test_int_of_a_zoh_square_wave() -> None:
@@ -137,7 +138,7 @@ def test_int_of_a_zoh_square_wave() -> None:
     m = metrics(RunResult("nominal", "pid", t, eta, eta, tau))
     assert m.int[2] == pytest.approx(3 * 2.0 * amplitude)  # trapezoid would give 31.5
     assert m.int[5] == pytest.approx(1.5 * 9.0)
-    assert report.depth_yaw(m).int_z == pytest.approx(42.0)
+    assert depth_yaw(m).int_z == pytest.approx(42.0)
 
 
 def test_run_result_rejects_bad_shapes_naming_the_run() -> None:
@@ -165,7 +166,7 @@ def test_table2_puts_the_paper_values_in_the_right_cells() -> None:
     results["disturbance"] = {"sat-sta": _run("disturbance", "sat-sta")}
     table = table2_markdown(results)
     nominal = _row(table, "1 (nominal)")
-    ours = report.depth_yaw(metrics(results["nominal"]["sta"]))
+    ours = depth_yaw(metrics(results["nominal"]["sta"]))
     assert nominal[_column(table, "STA z (m)")] == f"{ours.rmse_z_m:.4f} (0.0099)"
     assert nominal[_column(table, "Sat-STA ψ (deg)")].endswith("(0.0438)")
     assert nominal[_column(table, "PID ψ (deg)")].endswith("(0.2964)")
@@ -190,7 +191,7 @@ def test_table3_shows_int_with_the_paper_values_and_states_the_units() -> None:
     results = _campaign(("parametric",))
     table = table3_markdown(results)
     row = _row(table, "2 (parametric)")
-    ours = report.depth_yaw(metrics(results["parametric"]["pid"]))
+    ours = depth_yaw(metrics(results["parametric"]["pid"]))
     assert row[_column(table, "PID z (N s)")] == f"{ours.int_z:.0f} (7605)"
     assert row[_column(table, "Sat-STA ψ (N m s)")].endswith("(494)")
     assert "N m s" in table and "z (m) ψ (deg)" in table  # the header slip is explained
@@ -204,7 +205,7 @@ def test_table_csv_has_one_row_per_run_with_paper_columns() -> None:
     sta = by_key[("nominal", "sta")]
     assert float(sta["paper_rmse_z_m"]) == 0.0099
     assert float(sta["paper_int_psi"]) == 566
-    ours = report.depth_yaw(metrics(results["nominal"]["sta"]))
+    ours = depth_yaw(metrics(results["nominal"]["sta"]))
     assert float(sta["rmse_psi_deg"]) == ours.rmse_psi_deg  # full precision
     assert float(sta["int_z"]) == ours.int_z
     windup = by_key[("windup", "pid")]
@@ -219,9 +220,7 @@ def test_mislabelled_run_is_rejected() -> None:
         table2_markdown({"nominal": {"sta": _run("nominal", "pid")}})
 
 
-def test_metrics_table_of_the_cli_still_works() -> None:
-    from cosim.tables import LAW_TITLES, metrics_table
-
+def test_metrics_table_has_a_row_per_law_in_the_paper_s_order() -> None:
     table = metrics_table({law: metrics(_run(law=law)) for law in LAWS})
     assert [line.split("|")[1].strip() for line in table.splitlines()[2:]] == list(
         LAW_TITLES.values())
@@ -276,7 +275,7 @@ def test_scenario_figure_layout_lines_and_colours() -> None:
 def test_scenario_figure_draws_yaw_continuously_across_pi() -> None:
     run = _run("nominal", "sta")
     run.eta_d[:, 5] = np.linspace(2.5, 4.0, run.t.size)  # crosses π
-    run.eta[:, 5] = np.asarray(report.wrap_angle(run.eta_d[:, 5] - 0.01))
+    run.eta[:, 5] = np.asarray(wrap_angle(run.eta_d[:, 5] - 0.01))
     fig = scenario_figure({"sta": run}, "yaw across pi")
     yaw = {line.get_label(): line.get_ydata() for line in fig.get_axes()[1].get_lines()}
     assert np.max(np.abs(np.diff(yaw["STA"]))) < 1.0  # no 360° jump
@@ -366,7 +365,7 @@ def test_write_report_failure_leaves_the_previous_report_intact(tmp_path: Path,
     def broken_figure(runs, title):
         raise RuntimeError("figure failed")
 
-    monkeypatch.setattr(report, "scenario_figure", broken_figure)
+    monkeypatch.setattr("cosim.report.campaign.scenario_figure", broken_figure)
     changed = {"nominal": {law: _run("nominal", law, scale=9.0) for law in LAWS}}
     with pytest.raises(RuntimeError, match="figure failed"):
         write_report(out, changed)
@@ -396,7 +395,7 @@ def test_atomic_writers_clean_up_and_keep_the_old_file(tmp_path: Path, monkeypat
     def failing_replace(src, dst):
         raise OSError("disk full")
 
-    monkeypatch.setattr("cosim.files.os.replace", failing_replace)
+    monkeypatch.setattr("cosim.report.files.os.replace", failing_replace)
     with pytest.raises(OSError, match="disk full"):
         writer(path, payload * 2)
     assert path.read_bytes() == b"new"

@@ -4,20 +4,19 @@ from __future__ import annotations
 
 import math
 import warnings
+from typing import TYPE_CHECKING
 
 import control
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
+from cosim.report.figures import new_figure
 from satsta.checks import positive
 from satsta.pid_design import PidDesign
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-def _figure(**kwargs: object) -> Figure:
-    fig = Figure(**kwargs)  # type: ignore[arg-type]
-    FigureCanvasAgg(fig)  # Agg, without touching pyplot's global backend
-    return fig
+__all__ = ["bode_figure", "nyquist_figure", "step_figure"]
 
 
 def bode_figure(design: PidDesign) -> Figure:
@@ -33,7 +32,7 @@ def bode_figure(design: PidDesign) -> Figure:
     matplotlib.figure.Figure
         On an Agg canvas; save it with ``fig.savefig(path)``.
     """
-    fig = _figure(figsize=(7.0, 6.0))
+    fig = new_figure(figsize=(7.0, 6.0))
     axes = fig.subplots(2, 1, sharex=True).reshape(2, 1)
     control.bode_plot(
         [design.continuous.loop, design.discrete.loop],
@@ -58,7 +57,7 @@ def nyquist_figure(design: PidDesign) -> Figure:
     -------
     matplotlib.figure.Figure
     """
-    fig = _figure(figsize=(6.0, 6.0))
+    fig = new_figure(figsize=(6.0, 6.0))
     ax = fig.subplots()
     with warnings.catch_warnings():
         # Poles on the imaginary axis (unit circle) make the contour count approximate.
@@ -89,7 +88,7 @@ def step_figure(design: PidDesign, t_final: float | None = None) -> Figure:
     if t_final is None:
         t_final = 3.0 * design.continuous.settling_time
     t_final = positive("t_final", t_final)
-    fig = _figure(figsize=(7.0, 4.0))
+    fig = new_figure(figsize=(7.0, 4.0))
     ax = np.array([[fig.subplots()]])
     for loop, label in ((design.continuous, "continuous"), (design.discrete, "discrete")):
         resp = control.step_response(loop.closed_loop, t_final)

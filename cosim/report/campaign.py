@@ -1,0 +1,124 @@
+"""The report of a campaign: every table, figure and run file, and the index that links them.
+
+:func:`write_report` renders all tables and figures in memory before it writes
+anything, and writes every file atomically (:mod:`cosim.report.files`), so a
+failure while rendering leaves the files of an earlier report exactly as they
+were.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cosim.report.estimate_figures import estimate_figure
+from cosim.report.estimates import has_estimates
+from cosim.report.figures import png_bytes
+from cosim.report.files import write_bytes_atomic, write_text_atomic
+from cosim.report.paper import LAW_TITLES, figure_title, law_order, scenario_order
+from cosim.report.runs import run_file_names, write_run_csv
+from cosim.report.scenario_figures import scenario_figure
+from cosim.report.tables import render_tables
+from cosim.results import Results, RunResult, check_results
+
+__all__ = ["write_report"]
+
+
+def _index(scenarios: list[str], runs: dict[str, dict[str, RunResult]],
+           csv_names: dict[tuple[str, str], str]) -> str:
+    lines = [
+        "# Report",
+        "",
+        "The paper's criteria, RMSE (43) and INT (44), beside its Tables 2 and 3, and one "
+        "figure per scenario laid out like its Figures 7–10.",
+        "",
+        "- [Table 2: RMSE](table2.md)",
+        "- [Table 3: INT](table3.md)",
+        "- [tables.csv](tables.csv): both tables as data",
+        "- [metrics.json](metrics.json): RMSE and INT of all six DOFs",
+    ]
+    for scenario in scenarios:
+        lines += ["", f"## {figure_title(scenario)}", "",
+                  f"![{scenario}]({scenario}.png)", "",
+                  "Runs: " + ", ".join(
+                      f"[{LAW_TITLES.get(law, law)}](runs/{csv_names[(scenario, law)]})"
+                      for law in law_order(list(runs[scenario])))]
+        estimated = [law for law in law_order(list(runs[scenario]))
+                     if has_estimates(runs[scenario][law])]
+        if estimated:
+            lines += ["", "Estimates vs truth (EKF in the loop, ±3σ): " + ", ".join(
+                f"[{LAW_TITLES.get(law, law)}]({scenario}_{law}_estimate.png)"
+                for law in estimated)]
+    return "\n".join(lines) + "\n"
+
+
+def _figures(runs: dict[str, dict[str, RunResult]], scenarios: list[str]) -> dict[str, bytes]:
+    """The PNG of every scenario figure and estimate figure, by file name."""
+    # scenario_figure is looked up at call time (a module global), so that it can be replaced.
+    figures = {f"{s}.png": png_bytes(scenario_figure(runs[s], figure_title(s))) for s in scenarios}
+    for s in scenarios:
+        for law in law_order(list(runs[s])):
+            if has_estimates(runs[s][law]):
+                name = f"{s}_{law}_estimate.png"
+                if name.casefold() in {n.casefold() for n in figures}:
+                    raise ValueError(f"the estimate figure of run {s}/{law} would overwrite "
+                                     f"the figure {name}")
+                figures[name] = png_bytes(estimate_figure(runs[s][law]))
+    return figures
+
+
+def write_report(out_dir: Path | str, results: Results) -> list[Path]:
+    """Write the whole report of a campaign to ``out_dir``.
+
+    Files: ``table2.md``, ``table3.md``, ``tables.csv``, ``metrics.json``, one
+    figure ``<scenario>.png`` per scenario (scenarios with no run are skipped),
+    ``<scenario>_<law>_estimate.png`` per run with the estimator in the loop
+    (:func:`estimate_figure`),
+    ``runs/<scenario>_<law>.csv`` per run and ``index.md`` linking them, written
+    last.
+
+    Everything small (tables, JSON, figures) is rendered in memory before the
+    first file is written, so a failure there leaves ``out_dir`` untouched; each
+    file is written atomically, so none is ever half-written. Files of earlier
+    reports that this one does not produce are left alone.
+
+    Parameters
+    ----------
+    out_dir : path
+        Directory, created if needed.
+    results : mapping
+        ``results[scenario][law] -> RunResult``. Scenario and law names become
+        file names, so they must be letters, digits and ``_ . + -``.
+
+    Returns
+    -------
+    list of Path
+        The files written, in the order written.
+
+    Raises
+    ------
+    ValueError
+        On an unsafe or colliding name, a mislabelled run or invalid samples.
+    """
+    out = Path(out_dir)
+    runs = {s: r for s, r in check_results(results).items() if r}
+    csv_names = run_file_names(runs)
+    scenarios = scenario_order(list(runs))
+    texts = render_tables(runs)
+    figures = _figures(runs, scenarios)
+
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    for name, text in texts.items():
+        write_text_atomic(out / name, text)
+        written.append(out / name)
+    for name, png in figures.items():
+        write_bytes_atomic(out / name, png)
+        written.append(out / name)
+    for scenario in scenarios:
+        for law in law_order(list(runs[scenario])):
+            path = out / "runs" / csv_names[(scenario, law)]
+            write_run_csv(path, runs[scenario][law])
+            written.append(path)
+    write_text_atomic(out / "index.md", _index(scenarios, runs, csv_names))
+    written.append(out / "index.md")
+    return written

@@ -1,0 +1,87 @@
+"""One run's data as a file: its CSV, and the safe, distinct file names of a campaign's runs."""
+
+from __future__ import annotations
+
+import io
+import re
+from pathlib import Path
+
+import numpy as np
+
+from cosim.report.files import write_text_atomic
+from cosim.results import RunResult
+
+__all__ = ["run_csv", "run_file_names", "write_run_csv"]
+
+_FIXED_COLUMNS = tuple(
+    f"{name}[{i}]" for name in ("eta", "eta_d", "tau_cmd") for i in range(1, 7)
+)
+# Scenario and law names become file names: keep them to one safe path component
+# (no separators, not hidden, no "..").
+_SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
+
+
+def run_csv(run: RunResult) -> str:
+    """The text :func:`write_run_csv` writes."""
+    names = sorted(run.extra)
+    for name in names:
+        # The header is a plain comma-separated line (numpy.genfromtxt reads it back),
+        # so a name must not need CSV quoting, nor shadow a fixed column.
+        if any(c in name for c in ',"\r\n') or name != name.strip() or not name:
+            raise ValueError(f"{run.name}: extra signal name {name!r} cannot be a CSV column "
+                             "(empty, surrounding blanks, comma, quote or line break)")
+        if name in _FIXED_COLUMNS or name == "t":
+            raise ValueError(f"{run.name}: extra signal name {name!r} clashes with a "
+                             "standard column")
+    header = ",".join(["t", *_FIXED_COLUMNS, *names])
+    data = np.column_stack([run.t, run.eta, run.eta_d, run.tau_cmd,
+                            *(run.extra[name] for name in names)])
+    buf = io.StringIO()
+    # %.17g: every float64 reads back bit for bit.
+    np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=header, comments="")
+    return buf.getvalue()
+
+
+def write_run_csv(path: Path | str, run: RunResult) -> None:
+    """Write every signal of ``run`` to a CSV file, atomically.
+
+    Columns: ``t``, ``eta[1]``…``eta[6]``, ``eta_d[1]``…``eta_d[6]``,
+    ``tau_cmd[1]``…``tau_cmd[6]`` (1-based, as the FMU variables), then the
+    ``extra`` signals sorted by name; one header line, SI units (angles in rad),
+    full float64 precision.
+
+    Raises
+    ------
+    ValueError
+        If an extra signal's name cannot be a plain CSV column or clashes with a
+        standard one.
+    """
+    write_text_atomic(Path(path), run_csv(run))
+
+
+
+def run_file_names(runs: dict[str, dict[str, RunResult]]) -> dict[tuple[str, str], str]:
+    """The run CSV name of each (scenario, law), checking names are safe and distinct."""
+    names: dict[tuple[str, str], str] = {}
+    taken: dict[str, tuple[str, str]] = {}
+    for scenario in runs:
+        if not _SAFE_NAME.fullmatch(scenario):
+            raise ValueError(f"scenario name {scenario!r} cannot be a file name: use letters, "
+                             "digits and _ . + - (not first)")
+        for law in runs[scenario]:
+            if not _SAFE_NAME.fullmatch(law):
+                raise ValueError(f"law name {law!r} (scenario {scenario!r}) cannot be a file "
+                                 "name: use letters, digits and _ . + - (not first)")
+            name = f"{scenario}_{law}.csv"
+            # casefold: on a case-insensitive file system "A" and "a" are one file.
+            other = taken.setdefault(name.casefold(), (scenario, law))
+            if other != (scenario, law):
+                raise ValueError(f"runs {other[0]}/{other[1]} and {scenario}/{law} would both "
+                                 f"be written to runs/{name}")
+            names[(scenario, law)] = name
+    scenarios = [s.casefold() for s in runs]
+    if len(set(scenarios)) != len(scenarios):
+        raise ValueError(f"scenario names {list(runs)} differ only in case: their figures "
+                         "would overwrite each other")
+    return names
+
