@@ -163,17 +163,17 @@ def _print_tables(results) -> None:
 
 def _cmd_run(args: argparse.Namespace) -> int:
 
-    from cosim.report.files import write_bytes_atomic
     from cosim.report import (
         estimate_figure,
         has_estimates,
         metrics,
+        metrics_table,
         png_bytes,
         scenario_figure,
         write_metrics_json,
         write_run_csv,
     )
-    from cosim.report import metrics_table
+    from cosim.report.files import write_bytes_atomic
 
     s = _scenario(args.scenario)
     law = args.law or s.law
@@ -212,7 +212,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _write_compare_linear(out: Path) -> list[Path]:
-    from cosim.linear_compare import write_compare_linear
+    from cosim.report.linear_compare import write_compare_linear
 
     return write_compare_linear(out)
 
@@ -257,9 +257,8 @@ def _loop_line(label: str, a) -> str:
 def _cmd_pid_design(args: argparse.Namespace) -> int:
     from types import SimpleNamespace
 
-    from cosim.report import pid_figures
+    from cosim.report import pid_figures, png_bytes
     from cosim.report.files import write_bytes_atomic
-    from cosim.report import png_bytes
     from satsta import pid_design as pd
     from satsta.loop_analysis import law_loop
 
@@ -315,7 +314,8 @@ def _cmd_pid_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare_linear(args: argparse.Namespace) -> int:
-    from cosim.linear_compare import DEFAULT_OMEGAS, write_compare_linear
+    from cosim.linear_compare import DEFAULT_OMEGAS
+    from cosim.report.linear_compare import write_compare_linear
     from satsta.laws import LAW_NAMES
 
     progress = _Progress(1 + 2 * len(LAW_NAMES) * len(DEFAULT_OMEGAS))

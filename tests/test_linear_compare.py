@@ -4,7 +4,7 @@ Tolerances, and why:
 
 * FMU-derived against analytic linearisation: 1e-4 relative on every channel
   coefficient and 1e-5 of the largest entry on the whole A and B. The finite
-  differences of the quadratic damping at rest err by D_q δ (module docstring):
+  differences of the quadratic damping at rest err by D_q δ (cosim.linearize):
   about 2e-6 relative for the yaw damping, less elsewhere.
 * Small (2 cm) depth step, co-simulation against the linear prediction:
   overshoot and settling time within 10 % (measured: 0.4 % and 1.1 %).
@@ -26,6 +26,9 @@ import pytest
 
 from cosim import linear_compare as lc
 from cosim.cli import main
+from cosim.linearize import fmu_linearize, model_channel
+from cosim.report.linear_compare import write_compare_linear
+from cosim.report.linear_figures import frequency_figure
 from cosim.runner import scenario_gains
 from cosim.scenario import load_scenario
 from satsta import channels, linear
@@ -58,14 +61,14 @@ def designed_pid():
 
 @pytest.mark.parametrize("thruster_lag", [False, True], ids=["rigid", "with-lag"])
 def test_fmu_linearisation_matches_the_analytic_one(leonard, thruster_lag):
-    fmu = lc.fmu_linearize(leonard, DEPTH, HEADING, thruster_lag=thruster_lag)
+    fmu = fmu_linearize(leonard, DEPTH, HEADING, thruster_lag=thruster_lag)
     ana = linear.linearize(leonard, DEPTH, HEADING, thruster_lag=thruster_lag)
     assert fmu.nstates == ana.nstates == (18 if thruster_lag else 12)
     assert list(fmu.state_labels) == list(ana.state_labels)
     for dof in ("z", "psi", "phi", "theta"):
-        ours, theirs = lc.model_channel(fmu, dof), channels.channel_params(leonard, dof)
+        ours, theirs = model_channel(fmu, dof), channels.channel_params(leonard, dof)
         # The analytic channel is the diagonal of the analytic model (both presets: diagonal M).
-        assert lc.model_channel(ana, dof).inertia == pytest.approx(theirs.inertia, rel=1e-12)
+        assert model_channel(ana, dof).inertia == pytest.approx(theirs.inertia, rel=1e-12)
         for field in ("inertia", "damping", "stiffness", "time_constant"):
             expected = getattr(theirs, field)
             if not thruster_lag and field == "time_constant":
@@ -73,7 +76,7 @@ def test_fmu_linearisation_matches_the_analytic_one(leonard, thruster_lag):
             assert getattr(ours, field) == pytest.approx(expected, rel=COEFF_RTOL, abs=1e-9), (
                 dof, field)
     # Depth: 1/((m + Z_wdot) s^2 + Z_w s), the preset's raw numbers.
-    z = lc.model_channel(fmu, "z")
+    z = model_channel(fmu, "z")
     assert z.inertia == pytest.approx(leonard.mass + leonard.added_mass[2], rel=COEFF_RTOL)
     assert z.damping == pytest.approx(leonard.linear_damping[2], rel=COEFF_RTOL)
     for got, want in ((fmu.A, ana.A), (fmu.B, ana.B)):
@@ -84,8 +87,8 @@ def test_fmu_linearisation_sees_a_changed_plant(leonard):
     """The comparison can fail: a plant with 10 % more heave damping is told apart."""
     heavier = leonard.replace(linear_damping=leonard.linear_damping * np.array(
         [1.0, 1.0, 1.1, 1.0, 1.0, 1.0]))
-    fmu = lc.fmu_linearize(heavier, DEPTH, HEADING)
-    damping = lc.model_channel(fmu, "z").damping
+    fmu = fmu_linearize(heavier, DEPTH, HEADING)
+    damping = model_channel(fmu, "z").damping
     assert damping == pytest.approx(1.1 * leonard.linear_damping[2], rel=COEFF_RTOL)
     assert abs(damping / leonard.linear_damping[2] - 1.0) > 100 * COEFF_RTOL
 
@@ -193,7 +196,7 @@ def test_four_laws_frequency_figure(tmp_path):
     assert set(comp.measured) == {"pid", "sat-sta", "sta", "asta"}
     for gains in comp.measured.values():
         assert np.all(np.isfinite(gains)) and np.all(gains > 0.0)
-    fig = lc.frequency_figure(comp)
+    fig = frequency_figure(comp)
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert any("Sat-STA" in x for x in labels) and any("predicted" in x for x in labels)
     fig.savefig(tmp_path / "f.png")
@@ -249,7 +252,7 @@ def test_pid_design_command_options_and_errors(capsys):
 
 
 def test_compare_linear_writes_its_figures_and_numbers(tmp_path):
-    paths = lc.write_compare_linear(tmp_path, laws=("pid", "sat-sta"), omegas=(1.0, 4.0))
+    paths = write_compare_linear(tmp_path, laws=("pid", "sat-sta"), omegas=(1.0, 4.0))
     names = {p.name for p in paths}
     assert {"compare_linear_step.png", "compare_linear_freq_z.png",
             "compare_linear_freq_psi.png", "compare_linear.md", "compare_linear.json"} <= names
