@@ -1,0 +1,83 @@
+"""``satsta fmu build``, ``info`` and ``validate``: the AUVPlant and AUVController FMUs."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from cosim.cli.arguments import UserError
+
+__all__ = ["add_parsers"]
+
+
+def _cmd_fmu_build(args: argparse.Namespace) -> int:
+    from cosim.fmu_files import copy_fmus
+
+    for path in copy_fmus(args.out):
+        print(f"wrote {path}")
+    return 0
+
+
+def _read_fmu(path: Path) -> Any:
+    from fmpy import read_model_description
+
+    if not path.is_file():
+        raise UserError(f"{path}: no such FMU")
+    try:
+        return read_model_description(str(path))
+    except Exception as exc:  # fmpy raises bare Exceptions for broken archives and XML
+        raise UserError(f"{path}: not a readable FMU ({exc})") from None
+
+
+def _cmd_fmu_info(args: argparse.Namespace) -> int:
+    md = _read_fmu(args.fmu)
+    print(f"{md.modelName} (FMI {md.fmiVersion}, co-simulation: {md.coSimulation is not None})")
+    print(md.description or "")
+    groups: dict[str, list] = {}
+    for v in md.modelVariables:
+        groups.setdefault(v.causality, []).append(v)
+    for causality in ("input", "output", "parameter", "calculatedParameter", "local"):
+        variables = groups.get(causality, [])
+        if not variables:
+            continue
+        print(f"\n{causality}s ({len(variables)}):")
+        for v in variables:
+            start = "" if v.start is None else f" = {v.start}"
+            unit = f" [{v.unit}]" if getattr(v, "unit", None) else ""
+            print(f"  {v.name}: {v.type}{unit}{start}  {v.description or ''}")
+    return 0
+
+
+def _cmd_fmu_validate(args: argparse.Namespace) -> int:
+    from fmpy.validation import validate_fmu
+
+    failed = 0
+    for path in args.fmus:
+        if not path.is_file():
+            raise UserError(f"{path}: no such FMU")
+        problems = validate_fmu(str(path))
+        print(f"{path}: {'ok' if not problems else f'{len(problems)} problem(s)'}")
+        for p in problems:
+            print(f"  {p}")
+        failed += bool(problems)
+    return 1 if failed else 0
+
+
+def add_parsers(sub: Any) -> None:
+    """Add ``fmu build``, ``fmu info`` and ``fmu validate`` to the subcommands ``sub``."""
+    fmu = sub.add_parser("fmu", help="the AUVPlant and AUVController FMUs",
+                         description="Write, describe and validate the FMUs.")
+    fsub = fmu.add_subparsers(dest="fmu_command", required=True, metavar="ACTION")
+    build = fsub.add_parser("build", help="write AUVPlant.fmu and AUVController.fmu",
+                            description="Write the FMUs that the installation built into DIR.")
+    build.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory")
+    build.set_defaults(func=_cmd_fmu_build)
+    info = fsub.add_parser("info", help="print an FMU's interface",
+                           description="Print the variables of an FMU by causality.")
+    info.add_argument("fmu", type=Path, metavar="FMU")
+    info.set_defaults(func=_cmd_fmu_info)
+    validate = fsub.add_parser("validate", help="check FMUs with fmpy's validator",
+                               description="Exit 1 if fmpy reports a problem.")
+    validate.add_argument("fmus", type=Path, nargs="+", metavar="FMU")
+    validate.set_defaults(func=_cmd_fmu_validate)
