@@ -7,12 +7,16 @@ controller's gains are ``<gain>[i]`` with the gain names of :mod:`satsta.laws`.
 
 ``python -m cosim.fmu_params`` writes ``fmu/shared/defaults.h``: the Leonard-class
 preset and its designed gains as C initialisers, the FMUs' start values. The
-file is committed (so the C build needs no Python); a test checks it is current.
+file is committed (so the C build needs no Python); a test checks it is current:
+``--check`` compares its numbers to the ones computed here to a relative
+:data:`HEADER_RTOL` and the rest of its text exactly.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import re
 import sys
 from dataclasses import fields
 from pathlib import Path
@@ -155,16 +159,50 @@ def default_header_text() -> str:
                            "the leonard preset and satsta/presets/gains/leonard.toml")
 
 
+#: A C number of the header: a float's repr or an integer, not part of a name ("T1").
+_NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?(?![\w.])")
+#: The designed PID gains come out of LAPACK (pole placement), whose last digit
+#: differs between CPUs; the header matches where its numbers agree to this.
+HEADER_RTOL = 1e-12
+
+
+def header_difference(current: str, expected: str, rtol: float = HEADER_RTOL) -> str | None:
+    """Where ``current`` differs from ``expected``, or None where it does not.
+
+    The text between the numbers must be the same; each number must agree with
+    the expected one to the relative tolerance ``rtol``.
+
+    Returns
+    -------
+    str or None
+        The first difference, as "line N: ..." (1-based), for a message.
+    """
+    cur_lines, exp_lines = current.split("\n"), expected.split("\n")
+    for n, (cur, exp) in enumerate(zip(cur_lines, exp_lines, strict=False), start=1):
+        if _NUMBER.split(cur) != _NUMBER.split(exp):
+            return f"line {n}: {cur.strip()!r}, expected {exp.strip()!r}"
+        for a, b in zip(_NUMBER.findall(cur), _NUMBER.findall(exp), strict=True):
+            if not math.isclose(float(a), float(b), rel_tol=rtol, abs_tol=0.0):
+                return f"line {n}: {a}, expected {b} (relative tolerance {rtol:g})"
+    if len(cur_lines) != len(exp_lines):
+        return f"{len(cur_lines)} lines, expected {len(exp_lines)}"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Write (or with ``--check``, compare) ``fmu/shared/defaults.h``."""
     parser = argparse.ArgumentParser(prog="python -m cosim.fmu_params", description=__doc__)
-    parser.add_argument("--check", action="store_true", help="exit 1 if the file is stale")
+    parser.add_argument("--check", action="store_true",
+                        help="exit 1 if the file is stale (numbers to a relative "
+                        f"{HEADER_RTOL:g}, the rest exactly)")
     args = parser.parse_args(argv)
     text = default_header_text()
     if args.check:
         current = HEADER.read_text() if HEADER.exists() else ""
-        if current != text:
-            print(f"{HEADER} is stale: run python -m cosim.fmu_params", file=sys.stderr)
+        difference = header_difference(current, text)
+        if difference is not None:
+            print(f"{HEADER} is stale ({difference}): run python -m cosim.fmu_params",
+                  file=sys.stderr)
             return 1
         return 0
     from cosim.report.files import write_text_atomic
