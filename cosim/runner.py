@@ -23,6 +23,7 @@ from cosim.master import Connection, CosimResult, Cosimulation, FmuBlock, TableB
 from cosim.navigation import NAV_OUT, SIGNALS_IN, navigation_block
 from cosim.results import RunResult
 from cosim.scenario import Scenario, ScenarioError
+from satsta.design import design_gains, load_design
 
 DOF6 = range(1, 7)
 REF_OUT = [f"{p}[{i}]" for p in ("eta_d", "eta_d_dot", "eta_d_ddot") for i in DOF6]
@@ -52,10 +53,6 @@ def plant_parameters(s: Scenario) -> dict[str, float | int | bool]:
 
 def scenario_gains(s: Scenario) -> dict[str, object]:
     """The four laws' gains for the scenario's estimated vehicle, by the one design procedure."""
-    # satsta.design places the PID's poles with python-control, which imports
-    # matplotlib: loaded when gains are designed, not with the runner.
-    from satsta.design import design_gains, load_design
-
     return design_gains(s.controller_vehicle, load_design(s.gains))
 
 

@@ -1,9 +1,15 @@
-"""The cosim package as a whole: its public surface, its example, and how its modules depend."""
+"""The cosim package's surface, and what its modules load when imported.
+
+Its example and the modules' import graph are checked with the other packages'
+(tests/test_docs.py, tests/test_layout.py). Here: names load on first use, and
+running and tabulating do not depend on the presentation code. That is read
+from the source: ``satsta`` itself loads python-control, and python-control
+loads matplotlib, so ``sys.modules`` cannot tell what cosim's own code needs.
+"""
 
 from __future__ import annotations
 
 import ast
-import doctest
 import subprocess
 import sys
 from pathlib import Path
@@ -12,68 +18,72 @@ import pytest
 
 import cosim
 
-ROOT = Path(__file__).resolve().parents[1]
-LAYERS = ("satsta", "estimation", "cosim")  # each may import only those before it
+COSIM = Path(cosim.__file__).resolve().parent
 
 
-def test_the_package_example_runs():
-    result = doctest.testmod(cosim)
-    assert result.attempted > 0 and result.failed == 0
+def _module_path(name: str) -> Path | None:
+    base = COSIM.parent.joinpath(*name.split("."))
+    for path in (base.with_suffix(".py"), base / "__init__.py"):
+        if path.is_file():
+            return path
+    return None
 
 
-def test_every_public_name_resolves_and_no_other():
-    for name in cosim.__all__:
-        assert getattr(cosim, name) is not None
+def _loaded_on_import(name: str) -> set[str]:
+    """Every module that importing cosim module ``name`` imports, through cosim's own
+    top-level imports (those inside functions or under TYPE_CHECKING wait for their use)."""
+    seen: set[str] = set()
+    todo = [name]
+    while todo:
+        current = todo.pop()
+        if current in seen:
+            continue
+        seen.add(current)
+        path = _module_path(current)
+        if path is None:
+            continue
+        if path.name == "__init__.py" or "." not in current:
+            parents = []
+        else:
+            parents = [current.rpartition(".")[0]]
+        for node in ast.parse(path.read_text(encoding="utf-8")).body:
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                targets = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            else:
+                continue
+            todo += [t for t in targets + parents if t.startswith("cosim")]
+            seen.update(t for t in targets if not t.startswith("cosim"))
+    return seen
+
+
+def test_public_names_load_on_first_use_and_unknown_ones_fail():
+    from cosim import runner, stepper  # submodules import as usual
+
+    assert cosim.run_law is runner.run_law and stepper.ABI_VERSION > 0
     assert set(cosim.__all__) <= set(dir(cosim))
     with pytest.raises(AttributeError, match="no attribute 'nosuch'"):
         cosim.nosuch  # noqa: B018
 
 
-@pytest.mark.parametrize("module", ["cosim", "cosim.runner", "cosim.results", "cosim.report"])
-def test_running_and_tabulating_do_not_import_matplotlib(module):
-    code = f"import sys, {module}; print('matplotlib' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout
-    assert out.strip() == "False"
+def test_the_import_closure_is_read_right():
+    closure = _loaded_on_import("cosim.report.linear_figures")
+    assert "cosim.linear_compare.steps" in closure and "cosim.report.paper" in closure
 
 
-def _module_imports() -> dict[str, set[str]]:
-    """Every module of the three packages and the modules of theirs it imports, anywhere."""
-    files = {}
-    for path in ROOT.glob("*/**/*.py"):
-        rel = path.relative_to(ROOT)
-        if rel.parts[0] in LAYERS:
-            name = ".".join(rel.with_suffix("").parts).removesuffix(".__init__")
-            files[name] = path
-    graph = {}
-    for name, path in files.items():
-        deps = set()
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                deps |= {f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in files
-                         else node.module for a in node.names}
-            elif isinstance(node, ast.Import):
-                deps |= {a.name for a in node.names}
-        graph[name] = {d for d in deps if d in files and d != name}
-    return graph
+@pytest.mark.parametrize("module", ["cosim", "cosim.runner", "cosim.results", "cosim.master",
+                                    "cosim.report"])
+def test_running_and_tabulating_load_no_plotting_code(module):
+    closure = _loaded_on_import(module)
+    plotting = sorted(m for m in closure if m.startswith("matplotlib"))
+    assert plotting == [], f"importing {module} imports {plotting}"
+    if module != "cosim.report":
+        presentation = sorted(m for m in closure if m.startswith(("cosim.report", "cosim.cli")))
+        assert presentation == [], f"importing {module} imports {presentation}"
 
 
-def test_modules_import_one_way():
-    graph = _module_imports()
-    for name, deps in graph.items():
-        layer = LAYERS.index(name.split(".")[0])
-        upward = sorted(d for d in deps if LAYERS.index(d.split(".")[0]) > layer)
-        assert not upward, f"{name} imports {upward}"
-    done: set[str] = set()
-
-    def visit(name: str, path: list[str]) -> None:
-        if name in path:
-            pytest.fail("import circle: " + " -> ".join([*path[path.index(name):], name]))
-        if name in done:
-            return
-        for dep in sorted(graph[name]):
-            visit(dep, [*path, name])
-        done.add(name)
-
-    for name in sorted(graph):
-        visit(name, [])
+def test_python_m_runs_a_module_once():
+    proc = subprocess.run([sys.executable, "-W", "error", "-m", "cosim.fmu_params", "--help"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0 and "RuntimeWarning" not in proc.stderr
