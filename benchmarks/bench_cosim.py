@@ -21,10 +21,10 @@ Every time is the best of a few repeats of :func:`time.perf_counter` intervals.
       loop into Python and one fancy-index gather per block step.
 
 3. ``satsta paper`` (5 scenarios x 4 laws): in-process, ``cosim.cli.main`` with the
-   simulation (``_run_many``), the report writing (``write_report``; inside it the figures
-   and the run CSVs) and, where the command has it, the linear-design comparison
-   (``write_compare_linear``) timed by wrapping those module functions; and the whole
-   command in a fresh interpreter (imports included).
+   simulation (``run_many``) and the report writing (``write_report``; inside it the
+   figures and the run CSVs) timed by wrapping those module functions (the linear-design
+   comparison runs meanwhile in a second process); and the whole command in a fresh
+   interpreter (imports included).
 4. libcosim (libcosimpy) against our master on the same two FMUs and steps, with constant
    reference inputs (a depth step 0.1 -> 0.5 m) as libcosim cannot run Python blocks.
    libcosim's fixed-step algorithm steps every slave at the one execution step (10 ms)
@@ -53,11 +53,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import cosim.report
 from cosim import cli
-from cosim import report as cosim_report
+from cosim.blocks import Connection, FmuBlock, PythonBlock
+from cosim.cli import cosimulation as cli_cosimulation
 from cosim.fmu_files import fmu_path
 from cosim.fmu_params import controller_parameters, vehicle_parameters
-from cosim.master import Connection, Cosimulation, FmuBlock, PythonBlock
+from cosim.master import Cosimulation
+from cosim.report import campaign
 from cosim.runner import (
     CTRL_IN,
     EXTRA_SIGNALS,
@@ -129,12 +132,14 @@ def bench_overhead(s: Scenario, repeat: int) -> dict[str, float]:
     def noop(_t, _inputs, _outputs) -> None:
         return None
 
-    ctrl, plant = (f for f in sim._fmus if f is not None)
+    def outputs(block: str) -> list[str]:
+        return [n.split(".", 1)[1] for n in sim.layout if n.startswith(f"{block}.")]
+
     blocks = [
         PythonBlock("ref", s.communication_step, REF_OUT + W_OUT, noop),
-        PythonBlock("ctrl", s.period, ctrl.outputs, noop, input_names=CTRL_IN + REF_OUT,
+        PythonBlock("ctrl", s.period, outputs("ctrl"), noop, input_names=CTRL_IN + REF_OUT,
                     held_outputs=True),
-        PythonBlock("plant", s.communication_step, plant.outputs, noop,
+        PythonBlock("plant", s.communication_step, outputs("plant"), noop,
                     input_names=TAU + W_OUT, held_outputs=False),
     ]
     conns = ([Connection(f"ref.{n}", f"ctrl.{n}") for n in REF_OUT]
@@ -163,18 +168,13 @@ def _timed(acc: dict[str, float], key: str, fn: Callable) -> Callable:
 
 def bench_paper(repeat: int) -> dict[str, float]:
     """``satsta paper`` in-process with its parts timed, best of ``repeat``; then fresh."""
-    # (module, attribute, part): functions _cmd_paper and write_report look up at call time
-    parts = [(cli, "_run_many", "sim"), (cosim_report, "write_report", "report"),
-             (cosim_report, "scenario_figure", "figures"), (cosim_report, "png_bytes", "figures"),
-             (cosim_report, "write_run_csv", "csv")]
-    try:
-        from cosim import linear_compare  # satsta paper's linear-design comparison, if any
-        parts.append((linear_compare, "write_compare_linear", "linear"))
-    except ImportError:
-        pass
+    # (module, attribute, part): functions satsta paper and write_report look up at call time
+    parts = [(cli_cosimulation, "run_many", "sim"), (cosim.report, "write_report", "report"),
+             (campaign, "scenario_figure", "figures"), (campaign, "png_bytes", "figures"),
+             (campaign, "write_run_csv", "csv")]
     best: dict[str, float] | None = None
     for _ in range(repeat):
-        acc = dict.fromkeys(("sim", "report", "figures", "csv", "linear"), 0.0)
+        acc = dict.fromkeys(("sim", "report", "figures", "csv"), 0.0)
         saved = [(mod, name, getattr(mod, name)) for mod, name, _ in parts]
         for (mod, name, key), (_, _, fn) in zip(parts, saved, strict=True):
             setattr(mod, name, _timed(acc, key, fn))
@@ -193,7 +193,7 @@ def bench_paper(repeat: int) -> dict[str, float]:
         if best is None or acc["total"] < best["total"]:
             best = acc
     assert best is not None
-    best["other"] = best["total"] - best["sim"] - best["report"] - best["linear"]
+    best["other"] = best["total"] - best["sim"] - best["report"]
     with tempfile.TemporaryDirectory() as out:
         t0 = time.perf_counter()
         proc = subprocess.run([sys.executable, "-m", "cosim.cli", "paper", "--out", out],
@@ -342,9 +342,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"     write_report                     {paper['report']:6.2f} s  (figures "
               f"{paper['figures']:.2f} s, run CSVs {paper['csv']:.2f} s, rest "
               f"{paper['report'] - paper['figures'] - paper['csv']:.2f} s)")
-        if paper["linear"]:
-            print(f"     write_compare_linear             {paper['linear']:6.2f} s")
-        print(f"     tables on stdout, loading        {paper['other']:6.2f} s")
+        print(f"     the rest (loading, tables, waiting for the linear comparison) "
+              f"{paper['other']:6.2f} s")
         print(f"   fresh process (imports included) {paper['fresh']:6.2f} s\n")
 
     lc = bench_libcosim(s, args.repeat)

@@ -118,6 +118,10 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare_linear(args: argparse.Namespace) -> int:
+    """FMU-derived against analytic linearisation; depth steps, linear prediction against
+    the co-simulated PID (small, and large with and without thrust limits);
+    disturbance-rejection frequency responses of the four laws against the PID's predicted
+    |G S|. Writes figures, compare_linear.md and compare_linear.json."""
     from cosim.linear_compare import DEFAULT_OMEGAS
     from cosim.report.linear_compare import write_compare_linear
     from satsta.laws import LAW_NAMES
@@ -161,12 +165,9 @@ def add_parsers(sub: Any) -> None:
     add_estimator_option(paper)
     paper.set_defaults(func=_cmd_paper)
 
-    cmp_lin = sub.add_parser(
-        "compare-linear", help="the linear PID design against the co-simulation",
-        description="FMU-derived against analytic linearisation; depth steps, linear "
-        "prediction against the co-simulated PID (small, and large with and without thrust "
-        "limits); disturbance-rejection frequency responses of the four laws against the "
-        "PID's predicted |G S|. Writes figures, compare_linear.md and compare_linear.json.")
+    cmp_lin = sub.add_parser("compare-linear",
+                             help="the linear PID design against the co-simulation",
+                             description=_cmd_compare_linear.__doc__)
     cmp_lin.add_argument("--vehicle", default="leonard", help="preset name")
     cmp_lin.add_argument("--out", type=Path, default=Path("out/compare-linear"), metavar="DIR",
                          help="output directory (default out/compare-linear)")

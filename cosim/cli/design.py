@@ -104,6 +104,10 @@ def _write_plots(out: Path, design: SimpleNamespace) -> list[Path]:
 
 
 def _cmd_pid_design(args: argparse.Namespace) -> int:
+    """Place the poles of eq. (42)'s PID on the linearised depth and yaw channels (with
+    thruster lag) and print the gains, gain/phase/stability margins, bandwidth and step
+    information of the continuous and the sampled loop (ZOH and one sample of computational
+    delay); with --out, write Bode, Nyquist and step plots."""
     from satsta import pid_design as pd
 
     vehicle, inputs, _ = load_design(args.vehicle, args.design)
@@ -164,10 +168,7 @@ def _add_pid(sub: Any) -> None:
     psub = pid.add_subparsers(dest="pid_command", required=True, metavar="ACTION")
     pdesign = psub.add_parser(
         "design", help="design the depth and yaw PID; print gains, margins, step information",
-        description="Place the poles of eq. (42)'s PID on the linearised depth and yaw "
-        "channels (with thruster lag) and print the gains, gain/phase/stability margins, "
-        "bandwidth and step information of the continuous and the sampled loop (ZOH and one "
-        "sample of computational delay); with --out, write Bode, Nyquist and step plots.")
+        description=_cmd_pid_design.__doc__)
     pdesign.add_argument("--vehicle", default="leonard", help="preset name or TOML path")
     pdesign.add_argument("--design", default=None, help="gain-design TOML (default: the "
                          "vehicle's; its pid_bandwidth and pid_damping are the defaults)")

@@ -1,4 +1,8 @@
-"""Figures of a PID design: Bode and Nyquist plots of the loop, closed-loop step responses."""
+"""Figures of a PID design: Bode and Nyquist plots of the loop, closed-loop step responses.
+
+Each takes a :class:`satsta.pid_design.PidDesign` (its continuous and discrete
+loops, bandwidth, period and DOF name) and returns a matplotlib Figure.
+"""
 
 from __future__ import annotations
 
@@ -22,15 +26,8 @@ __all__ = ["bode_figure", "nyquist_figure", "step_figure"]
 def bode_figure(design: PidDesign) -> Figure:
     """Bode plot (python-control ``bode_plot``) of the continuous and discrete loops.
 
-    Parameters
-    ----------
-    design : PidDesign
-        The design.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-        On an Agg canvas; save it with ``fig.savefig(path)``.
+    The margins are marked; like every figure here it is on an Agg canvas, so
+    ``fig.savefig(path)`` or :func:`cosim.report.figures.png_bytes` saves it.
     """
     fig = new_figure(figsize=(7.0, 6.0))
     axes = fig.subplots(2, 1, sharex=True).reshape(2, 1)
@@ -46,17 +43,7 @@ def bode_figure(design: PidDesign) -> Figure:
 
 
 def nyquist_figure(design: PidDesign) -> Figure:
-    """Nyquist plot (python-control ``nyquist_plot``) of the continuous and discrete loops.
-
-    Parameters
-    ----------
-    design : PidDesign
-        The design.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
+    """Nyquist plot (python-control ``nyquist_plot``) of the continuous and discrete loops."""
     fig = new_figure(figsize=(6.0, 6.0))
     ax = fig.subplots()
     with warnings.catch_warnings():
