@@ -126,6 +126,13 @@ def test_bad_system_descriptions_are_rejected(leonard, gains):
     src = PythonBlock("src", 0.05, ["y"], lambda t, i, o: None)
     with pytest.raises(ValueError, match="is not an input"):
         Cosimulation([src, ctrl], [Connection("src.y", "ctrl.tau_cmd[1]")])
+    twice = [Connection("src.y", "ctrl.eta[1]"), Connection("src.y", "ctrl.eta[1]")]
+    with pytest.raises(ValueError, match=r"ctrl\.eta\[1\] is already fed by src\.y"):
+        Cosimulation([src, ctrl], twice)
+    with pytest.raises(KeyError, match="src: inputs not connected: \\['u'\\]"):
+        Cosimulation([PythonBlock("src", 0.05, ["y"], lambda t, i, o: None, ["u"])], [])
+    with pytest.raises(KeyError, match=r"record: unknown signals \['ctrl\.nosuch'\]"):
+        Cosimulation([ctrl], [], record=["ctrl.nosuch"])
     with pytest.raises(ValueError, match="not a whole multiple"):
         Cosimulation([PythonBlock("a", 0.03, ["y"], lambda t, i, o: None), ctrl], [])
     with pytest.raises(CosimError, match="sample_period"):
