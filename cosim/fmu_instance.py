@@ -35,7 +35,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
-__all__ = ["STATUS", "CosimError", "FmuInstance", "FmuModel", "read_fmu"]
+__all__ = ["STATUS", "CosimError", "FmuInstance", "FmuModel", "read_fmu", "status_name"]
 
 #: fmi2Status by value.
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")

@@ -7,8 +7,8 @@ computes the paper's criteria, RMSE (43) and INT (44), via
 and 3 report (:class:`DepthYawMetrics`). Nothing here draws or writes: the
 runner builds these, :mod:`cosim.report` presents them.
 
-Units: SI (m, rad, N, N m, N s, N m s); :class:`DepthYawMetrics` has the yaw
-RMSE in degrees, as the paper's Table 2.
+Units: SI (m, rad, N, N m, N s, N m s; docs/conventions.md);
+:class:`DepthYawMetrics` has the yaw RMSE in degrees, as the paper's Table 2.
 """
 
 from __future__ import annotations
@@ -130,7 +130,7 @@ def check_results(results: Results) -> dict[str, dict[str, RunResult]]:
 
 
 def metrics(run: RunResult) -> TrackingMetrics:
-    """RMSE (43) and INT (44) per DOF of one run, in SI units.
+    """RMSE (43) and INT (44) per DOF of one run, in SI units (docs/errata.md, eqs. (43) and (44)).
 
     The error is ``eta_d - eta`` with wrapped angles; INT integrates ``|tau_cmd|``
     as a zero-order hold, which is exact for a sampled controller's output (see
