@@ -14,7 +14,8 @@ Every time is the best of a few repeats of :func:`time.perf_counter` intervals.
       loop clocking every block step it makes through the FMI functions (fmi2SetReal,
       fmi2DoStep, fmi2GetReal; ``Cosimulation.run(timing=True)``). Overhead = (timed run
       − time inside the FMI calls) / number of communication steps: the loop itself, the
-      reference table, the input gathers and the recording.
+      reference table, the input gathers and the recording, and the run's start (each run
+      makes, initialises and frees fresh FMU instances, ~2 ms per FMU, ~0.7 us a step).
    b. *No-op Python blocks.* The same system with the two FMUs and the reference table
       replaced by Python blocks of the same shape (inputs, outputs, steps and recording,
       ``fn`` doing nothing): the cost of the Python-block path, one callback from the C
@@ -329,7 +330,7 @@ def main(argv: list[str] | None = None) -> int:
           f"({ov['timed_s'] / n * 1e6:.2f} us with the FMI calls clocked)")
     print(f"   inside FMI calls:           {ov['fmi_s'] / n * 1e6:6.2f} us")
     print(f"   a. master overhead (rest):  {ov['overhead_a_us']:6.2f} us "
-          "(the C loop, the reference table, the recording)")
+          "(the C loop, the reference table, the recording, the FMUs' start)")
     print(f"   b. no-op Python blocks:     {ov['overhead_b_us']:6.2f} us "
           "(same shape, every block a Python callback)\n")
 
@@ -338,7 +339,7 @@ def main(argv: list[str] | None = None) -> int:
         paper = bench_paper(args.paper_repeat)
         print("3. satsta paper (20 runs)")
         print(f"   in-process total {paper['total']:6.2f} s")
-        print(f"     simulation (_run_many, 20 runs)  {paper['sim']:6.2f} s")
+        print(f"     simulation (run_many, 20 runs)   {paper['sim']:6.2f} s")
         print(f"     write_report                     {paper['report']:6.2f} s  (figures "
               f"{paper['figures']:.2f} s, run CSVs {paper['csv']:.2f} s, rest "
               f"{paper['report'] - paper['figures'] - paper['csv']:.2f} s)")
