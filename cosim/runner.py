@@ -21,7 +21,7 @@ from cosim.fmu_files import fmu_path
 from cosim.fmu_params import controller_parameters, vehicle_parameters
 from cosim.master import Connection, CosimResult, Cosimulation, FmuBlock, TableBlock
 from cosim.navigation import NAV_OUT, SIGNALS_IN, navigation_block
-from cosim.report import RunResult
+from cosim.results import RunResult
 from cosim.scenario import Scenario, ScenarioError
 from satsta.design import design_gains, load_design
 
@@ -129,7 +129,7 @@ _MAIN = ([f"plant.eta[{i}]" for i in DOF6] + [f"ref.eta_d[{i}]" for i in DOF6]
 
 
 def run_law(s: Scenario, law: str, **kwargs: Any) -> RunResult:
-    """Run scenario ``s`` with ``law`` and return it as a report :class:`RunResult`.
+    """Run scenario ``s`` with ``law`` and return it as a :class:`cosim.results.RunResult`.
 
     The recorded command is the earth-frame wrench J⁻ᵀτ at each sample, the input
     the paper plots and integrates in INT (44).
