@@ -61,7 +61,7 @@ from cosim.cli import cosimulation as cli_cosimulation
 from cosim.fmu_files import fmu_path
 from cosim.fmu_params import controller_parameters, vehicle_parameters
 from cosim.master import Cosimulation
-from cosim.report import campaign
+from cosim.report import folder
 from cosim.runner import (
     CTRL_IN,
     EXTRA_SIGNALS,
@@ -171,8 +171,8 @@ def bench_paper(repeat: int) -> dict[str, float]:
     """``satsta paper`` in-process with its parts timed, best of ``repeat``; then fresh."""
     # (module, attribute, part): functions satsta paper and write_report look up at call time
     parts = [(cli_cosimulation, "run_many", "sim"), (cosim.report, "write_report", "report"),
-             (campaign, "scenario_figure", "figures"), (campaign, "png_bytes", "figures"),
-             (campaign, "write_run_csv", "csv")]
+             (folder, "scenario_figure", "figures"), (folder, "png_bytes", "figures"),
+             (folder, "write_run_csv", "csv")]
     best: dict[str, float] | None = None
     for _ in range(repeat):
         acc = dict.fromkeys(("sim", "report", "figures", "csv"), 0.0)

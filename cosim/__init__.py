@@ -12,7 +12,7 @@ The one-call API: load a scenario, run it with a law, report the runs.
 2.6
 
 :func:`write_report` writes the paper's Tables 2 and 3 beside ours, the
-figures and every run of a campaign ``results[scenario][law]``.
+figures and every run of a set of results ``results[scenario][law]``.
 
 Below it, the explicit API the runner is built on: a system of blocks
 (:class:`FmuBlock`, :class:`PythonBlock`, :class:`TableBlock`) and

@@ -90,7 +90,7 @@ class FmuModel:
 def _unpacked(path: str, mtime_ns: int, size: int) -> tuple[Any, str]:
     """The model description and the unpacked directory of an FMU file, once per version.
 
-    Unpacking and parsing cost ~40 ms per FMU; a campaign builds a system per run.
+    Unpacking and parsing cost ~40 ms per FMU; every run of `satsta paper` builds a system.
     The file's time and size are part of the key, so a rebuilt FMU is read again.
     """
     del mtime_ns, size  # only part of the cache key

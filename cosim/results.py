@@ -1,6 +1,6 @@
 """Results of co-simulated runs and the paper's criteria of them, as plain data.
 
-A run of one control law in one scenario is a :class:`RunResult`; a campaign is
+A run of one control law in one scenario is a :class:`RunResult`; a set of runs is
 ``results[scenario][law] -> RunResult`` (:data:`Results`). :func:`metrics`
 computes the paper's criteria, RMSE (43) and INT (44), via
 :mod:`satsta.metrics`; :func:`depth_yaw` keeps the four numbers its Tables 2

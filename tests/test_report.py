@@ -49,7 +49,7 @@ def _run(scenario: str = "nominal", law: str = "sat-sta", n: int = 201, scale: f
     return RunResult(scenario, law, t, eta, eta_d, tau, dict(extra or {}))
 
 
-def _campaign(scenarios=("nominal", "parametric", "windup")) -> dict[str, dict[str, RunResult]]:
+def _results_of(scenarios=("nominal", "parametric", "windup")) -> dict[str, dict[str, RunResult]]:
     return {s: {law: _run(s, law, scale=1.0 + i) for i, law in enumerate(LAWS)}
             for s in scenarios}
 
@@ -162,7 +162,7 @@ def test_metrics_error_names_the_run() -> None:
 
 
 def test_table2_puts_the_paper_values_in_the_right_cells() -> None:
-    results = _campaign(("nominal", "windup"))
+    results = _results_of(("nominal", "windup"))
     results["disturbance"] = {"sat-sta": _run("disturbance", "sat-sta")}
     table = table2_markdown(results)
     nominal = _row(table, "1 (nominal)")
@@ -188,7 +188,7 @@ def test_table2_marks_a_missing_run_but_keeps_the_paper_value() -> None:
 
 
 def test_table3_shows_int_with_the_paper_values_and_states_the_units() -> None:
-    results = _campaign(("parametric",))
+    results = _results_of(("parametric",))
     table = table3_markdown(results)
     row = _row(table, "2 (parametric)")
     ours = depth_yaw(metrics(results["parametric"]["pid"]))
@@ -198,7 +198,7 @@ def test_table3_shows_int_with_the_paper_values_and_states_the_units() -> None:
 
 
 def test_table_csv_has_one_row_per_run_with_paper_columns() -> None:
-    results = _campaign(("nominal", "windup"))
+    results = _results_of(("nominal", "windup"))
     rows = list(csv.DictReader(io.StringIO(table_csv(results))))
     assert len(rows) == 8
     by_key = {(r["scenario"], r["law"]): r for r in rows}
@@ -317,7 +317,7 @@ def test_run_csv_rejects_a_name_that_breaks_the_header(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
-def test_metrics_json_of_a_run_and_of_a_campaign(tmp_path: Path) -> None:
+def test_metrics_json_of_a_run_and_of_a_set_of_runs(tmp_path: Path) -> None:
     run = _run("nominal", "sat-sta")
     write_metrics_json(tmp_path / "one.json", run)
     doc = json.loads((tmp_path / "one.json").read_text())
@@ -329,7 +329,7 @@ def test_metrics_json_of_a_run_and_of_a_campaign(tmp_path: Path) -> None:
     assert entry["paper"]["rmse_psi_deg"] == 0.0438
     assert doc["units"]["int"]["Z"] == "N s" and doc["units"]["rmse"]["psi"] == "rad"
 
-    write_metrics_json(tmp_path / "all.json", _campaign(("windup", "nominal")))
+    write_metrics_json(tmp_path / "all.json", _results_of(("windup", "nominal")))
     doc = json.loads((tmp_path / "all.json").read_text())
     assert list(doc["scenarios"]) == ["nominal", "windup"]
     assert doc["scenarios"]["windup"]["pid"]["paper"] is None
@@ -337,7 +337,7 @@ def test_metrics_json_of_a_run_and_of_a_campaign(tmp_path: Path) -> None:
 
 
 def test_write_report_writes_every_file_and_no_temp_files(tmp_path: Path) -> None:
-    results = _campaign(("nominal", "windup"))
+    results = _results_of(("nominal", "windup"))
     out = tmp_path / "report"
     written = write_report(out, results)
     expected = {"table2.md", "table3.md", "tables.csv", "metrics.json", "nominal.png",
@@ -359,13 +359,13 @@ def test_write_report_writes_every_file_and_no_temp_files(tmp_path: Path) -> Non
 def test_write_report_failure_leaves_the_previous_report_intact(tmp_path: Path,
                                                                  monkeypatch) -> None:
     out = tmp_path / "report"
-    write_report(out, _campaign(("nominal",)))
+    write_report(out, _results_of(("nominal",)))
     before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
 
     def broken_figure(runs, title):
         raise RuntimeError("figure failed")
 
-    monkeypatch.setattr("cosim.report.campaign.scenario_figure", broken_figure)
+    monkeypatch.setattr("cosim.report.folder.scenario_figure", broken_figure)
     changed = {"nominal": {law: _run("nominal", law, scale=9.0) for law in LAWS}}
     with pytest.raises(RuntimeError, match="figure failed"):
         write_report(out, changed)

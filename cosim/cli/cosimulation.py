@@ -98,7 +98,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     scenarios = [load_scenario(n) for n in scenario_names()]
     pairs = [(s, law) for s in scenarios for law in LAW_NAMES]
     args.out.mkdir(parents=True, exist_ok=True)
-    # The linear comparison (satsta compare-linear) is independent of the campaign:
+    # The linear comparison (satsta compare-linear) is independent of the runs:
     # it runs in a second process on the second core meanwhile.
     with concurrent.futures.ProcessPoolExecutor(
         max_workers=1, mp_context=multiprocessing.get_context("spawn")

@@ -1,4 +1,4 @@
-"""A one-line progress bar on stderr for campaigns of several runs."""
+"""A one-line progress bar on stderr for commands of several runs."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """Reports of co-simulation runs: the paper's Tables 2 and 3 beside ours, Figures 7–10, files.
 
-A campaign is ``results[scenario][law] -> RunResult`` (:mod:`cosim.results`).
-From it :func:`write_report` writes the whole report of a campaign: Tables 2
+A set of runs is ``results[scenario][law] -> RunResult`` (:mod:`cosim.results`).
+From it :func:`write_report` writes the whole report of them: Tables 2
 and 3 in Markdown (:func:`table2_markdown`, :func:`table3_markdown`), their
 data as CSV (:func:`table_csv`), the criteria of all six DOFs as JSON
 (:func:`write_metrics_json`), one figure per scenario laid out like the
@@ -14,7 +14,7 @@ order of cases and laws), :mod:`~cosim.report.tables`,
 :mod:`~cosim.report.runs` (a run's CSV), :mod:`~cosim.report.figures` (what
 every figure shares, :func:`png_bytes`), :mod:`~cosim.report.scenario_figures`,
 :mod:`~cosim.report.estimates` and :mod:`~cosim.report.estimate_figures`,
-:mod:`~cosim.report.files` (atomic writing), :mod:`~cosim.report.campaign`
+:mod:`~cosim.report.files` (atomic writing), :mod:`~cosim.report.folder`
 (:func:`write_report`); and, imported on their own as they need
 python-control, :mod:`~cosim.report.pid_figures` (a PID design),
 :mod:`~cosim.report.linear_figures` and :mod:`~cosim.report.linear_compare`
@@ -25,11 +25,11 @@ of the tables and in the figures, as in the paper. matplotlib is imported when
 the first figure is drawn, not with this package.
 """
 
-from cosim.report.campaign import write_report
 from cosim.report.estimate_figures import estimate_figure
 from cosim.report.estimates import EstimateTrack, estimate_tracks, has_estimates
 from cosim.report.figures import FIGURE_DPI, png_bytes
 from cosim.report.files import write_bytes_atomic, write_text_atomic
+from cosim.report.folder import write_report
 from cosim.report.paper import LAW_COLORS, LAW_TITLES, PAPER, PAPER_CASES, paper_values
 from cosim.report.runs import write_run_csv
 from cosim.report.scenario_figures import scenario_figure

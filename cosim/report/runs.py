@@ -1,4 +1,4 @@
-"""One run's data as a file: its CSV, and the safe, distinct file names of a campaign's runs."""
+"""One run's data as a file: its CSV, and the safe, distinct file names of a set of runs."""
 
 from __future__ import annotations
 

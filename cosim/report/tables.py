@@ -3,7 +3,7 @@
 Every table sets this reproduction's RMSE (43) and INT (44) beside the values
 the paper published (:mod:`cosim.report.paper`), scenarios and laws in the
 paper's order. :func:`render_tables` renders all four files of a report in
-memory; :func:`write_metrics_json` writes the JSON of one run or a campaign.
+memory; :func:`write_metrics_json` writes the JSON of one run or of a set of runs.
 """
 
 from __future__ import annotations
@@ -210,7 +210,7 @@ def _metrics_json(all_metrics: _Metrics,
 
 
 def write_metrics_json(path: Path | str, results_or_run: Results | RunResult) -> None:
-    """Write the metrics of a campaign (or of one run) to a JSON file, atomically.
+    """Write the metrics of a set of runs (or of one run) to a JSON file, atomically.
 
     Layout: ``{"description", "units", "scenarios": {scenario: {law: {...}}}}``
     where each run has ``duration_s``, ``samples``, ``rmse`` (per DOF x…psi, in

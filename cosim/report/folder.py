@@ -1,4 +1,4 @@
-"""The report of a campaign: every table, figure and run file, and the index that links them.
+"""The report folder of a set of runs: every table, figure and run file, and their index.
 
 :func:`write_report` renders all tables and figures in memory before it writes
 anything, and writes every file atomically (:mod:`cosim.report.files`), so a
@@ -67,7 +67,7 @@ def _figures(runs: dict[str, dict[str, RunResult]], scenarios: list[str]) -> dic
 
 
 def write_report(out_dir: Path | str, results: Results) -> list[Path]:
-    """Write the whole report of a campaign to ``out_dir``.
+    """Write the whole report of a set of runs to ``out_dir``.
 
     Files: ``table2.md``, ``table3.md``, ``tables.csv``, ``metrics.json``, one
     figure ``<scenario>.png`` per scenario (scenarios with no run are skipped),
