@@ -1,7 +1,7 @@
 """Models of Leonard's navigation sensors, each on its own random stream, and the suite of three.
 
 * **IMU** (MPU-6000 class): 3-axis gyro and 3-axis accelerometer. Each axis reads
-  ideal + bias + white noise, optionally quantised. The bias is a constant part
+  ideal + (bias + white noise), optionally quantised. The bias is a constant part
   plus a random walk, b_{k+1} = b_k + σ_bw √Δt w_k (Δt = 1/rate, w_k standard
   normal), so Var(b_k − b_0) = σ_bw² k Δt grows linearly in time.
 * **Depth** (MS5803-02BA class): pressure depth ``z + offset + noise``, optionally
@@ -75,12 +75,13 @@ def channel_seed(seed: int | np.random.SeedSequence, name: str) -> np.random.See
 
 
 class _Normals:
-    """A channel's scaled standard normals σ w, one sample (``len(scale)`` of them) at a time.
+    """A channel's scaled standard normals σ w, ``len(scale)`` of them per sample.
 
     ``Generator.standard_normal`` fills its output one normal after the other
-    from the stream, so drawing a chunk of samples at once serves the same
+    from the stream, so drawing a block of samples at once serves the same
     normals, in the same order, as one draw per sample would, for the cost of
-    one draw per chunk.
+    one draw per block. A channel takes them either a block or a sample at a
+    time, never both.
     """
 
     def __init__(self, rng: np.random.Generator, scale: Sequence[float], chunk: int = 256) -> None:
@@ -89,12 +90,15 @@ class _Normals:
         self._chunk = chunk
         self._rows: Any = iter(())
 
+    def block(self) -> NDArray[np.float64]:
+        """The next block's normals, scaled: (samples, len(scale))."""
+        return self._rng.standard_normal((self._chunk, self._scale.size)) * self._scale
+
     def next(self) -> list[float]:
         """The next sample's normals, scaled, as floats."""
         row = next(self._rows, None)
         if row is None:
-            draw = self._rng.standard_normal((self._chunk, self._scale.size)) * self._scale
-            self._rows = iter(draw.tolist())
+            self._rows = iter(self.block().tolist())
             row = next(self._rows)
         return row
 
@@ -103,10 +107,12 @@ def _normals(seed: int | np.random.SeedSequence, name: str, scale: Sequence[floa
     return _Normals(np.random.Generator(np.random.PCG64(channel_seed(seed, name))), scale)
 
 
-def _quantise(x: float, step: float) -> float:
-    """Round to the nearest LSB as an ADC does (half to even); ``step`` 0 leaves x as it is."""
-    # round(·, 0) rather than round(·): a float result, so NaN and ±inf pass through.
-    return round(x / step, 0) * step if step > 0.0 else x
+def _quantise(x: Any, step: float) -> Any:
+    """Round to the nearest LSB as an ADC does (half to even); ``step`` 0 leaves x as it is.
+
+    A float or an array; NaN and ±inf pass through.
+    """
+    return np.round(np.divide(x, step)) * step if step > 0.0 else x
 
 
 class ImuSample(NamedTuple):
@@ -117,66 +123,89 @@ class ImuSample(NamedTuple):
 
 
 class _BiasedChannel:
-    """One 3-axis inertial channel: ideal + bias (constant + random walk) + white noise."""
+    """One 3-axis inertial channel's error: bias (constant + random walk) + white noise.
 
-    def __init__(self, normals: _Normals, bias: Sequence[float], resolution: float) -> None:
-        self._noise = normals  # per sample: 3 white-noise terms, then 3 bias steps
-        self._resolution = resolution
-        self.bias = [float(b) for b in bias]  # the bias of the next sample
+    Each sample draws 3 white-noise terms, then 3 bias steps. The errors of a
+    block of samples are formed at once; the walk is the running sum
+    b_{k+1} = b_k + step_k, exactly as one sample at a time would add it.
+    """
 
-    def measure(self, ideal: Sequence[float]) -> tuple[list[float], list[float]]:
-        """One reading of the three ideal values, and the bias it carried."""
-        n = self._noise.next()
-        bias = self.bias
-        out = [_quantise(i + b + w, self._resolution) for i, b, w in zip(ideal, bias, n[:3],
-                                                                          strict=True)]
-        self.bias = [b + step for b, step in zip(bias, n[3:], strict=True)]
-        return out, bias
+    def __init__(self, normals: _Normals, bias: Sequence[float]) -> None:
+        self._noise = normals
+        self.initial_bias = np.array(bias, dtype=float)
+        self._carry = self.initial_bias  # the bias of the next block's first sample
+
+    def next_block(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The errors (bias + noise) and the biases of the next block of samples, (n, 3) each."""
+        draw = self._noise.block()
+        walk = np.cumsum(np.vstack((self._carry, draw[:, 3:])), axis=0)
+        biases, self._carry = walk[:-1], walk[-1]
+        return biases + draw[:, :3], biases
 
 
 class Imu:
-    """MPU-6000-class IMU: gyro and accelerometer, each on its own stream.
+    """MPU-6000-class IMU: accelerometer and gyro, each on its own stream.
 
-    Samples are taken to be 1/rate apart: the bias random walk advances one
-    period per sample. The seed's :func:`channel_seed` children are
-    ``"imu.gyro"`` and ``"imu.accel"``.
+    A sample reads ideal + (bias + white noise), optionally quantised; the
+    errors are drawn a block of samples at a time, accelerometer and gyro side
+    by side, so that a sample costs one addition. Samples are taken to be
+    1/rate apart: the bias random walk advances one period per sample. The
+    seed's :func:`channel_seed` children are ``"imu.accel"`` and ``"imu.gyro"``.
     """
 
     def __init__(self, config: ImuConfig, seed: int | np.random.SeedSequence) -> None:
         self.config = c = config
         root_rate = math.sqrt(c.rate)  # a bias step is σ_bw √Δt
-        self._gyro = _BiasedChannel(
-            _normals(seed, "imu.gyro",
-                     [c.gyro_sigma] * 3 + [c.gyro_bias_random_walk / root_rate] * 3),
-            c.gyro_bias, c.gyro_resolution)
-        self._accel = _BiasedChannel(
-            _normals(seed, "imu.accel",
-                     [c.accel_sigma] * 3 + [c.accel_bias_random_walk / root_rate] * 3),
-            c.accel_bias, c.accel_resolution)
-        self._last_biases = self._accel.bias, self._gyro.bias
+        self._channels = (
+            _BiasedChannel(_normals(seed, "imu.accel", [c.accel_sigma] * 3
+                                    + [c.accel_bias_random_walk / root_rate] * 3), c.accel_bias),
+            _BiasedChannel(_normals(seed, "imu.gyro", [c.gyro_sigma] * 3
+                                    + [c.gyro_bias_random_walk / root_rate] * 3), c.gyro_bias),
+        )
+        self._resolution = (c.accel_resolution, c.gyro_resolution)
+        self._quantised = any(r > 0.0 for r in self._resolution)
+        # The block of errors being used, the biases in it, and the next sample's row.
+        self._errors = self._biases = np.empty((0, 6))
+        self._k = 0
+        self._initial_bias = np.concatenate([ch.initial_bias for ch in self._channels])
+
+    def _last_bias(self) -> NDArray[np.float64]:
+        return self._biases[self._k - 1] if self._k else self._initial_bias
 
     @property
     def last_accel_bias(self) -> NDArray[np.float64]:
         """True accelerometer bias of the last sample, m/s² (before any: the initial one)."""
-        return np.array(self._last_biases[0])
+        return self._last_bias()[:3].copy()
 
     @property
     def last_gyro_bias(self) -> NDArray[np.float64]:
         """True gyro bias of the last sample, rad/s (before any: the initial one)."""
-        return np.array(self._last_biases[1])
+        return self._last_bias()[3:].copy()
 
     def measure(self, specific_force: ArrayLike, angular_rate: ArrayLike) -> ImuSample:
         """One sample from the ideal specific force f_b (m/s²) and angular rate ω (rad/s)."""
-        accel, ba = self._accel.measure(_three(specific_force, "specific_force"))
-        gyro, bg = self._gyro.measure(_three(angular_rate, "angular_rate"))
-        self._last_biases = ba, bg
-        return ImuSample(np.array(accel), np.array(gyro))
+        return self.measure_stacked(np.concatenate((_three(specific_force, "specific_force"),
+                                                    _three(angular_rate, "angular_rate"))))
+
+    def measure_stacked(self, ideal: NDArray[np.float64]) -> ImuSample:
+        """:meth:`measure` of the ideal [f_b, ω] given as one array of 6."""
+        if self._k == len(self._errors):
+            (ea, ba), (eg, bg) = (ch.next_block() for ch in self._channels)
+            self._errors, self._biases = np.hstack((ea, eg)), np.hstack((ba, bg))
+            self._k = 0
+        reading = ideal + self._errors[self._k]
+        self._k += 1
+        accel, gyro = reading[:3], reading[3:]
+        if self._quantised:
+            accel, gyro = (_quantise(v, r) for v, r in zip((accel, gyro), self._resolution,
+                                                             strict=True))
+        return ImuSample(accel, gyro)
 
 
-def _three(v: ArrayLike, name: str) -> list[float]:
-    values = np.asarray(v, dtype=float).ravel().tolist()
-    if len(values) != 3:
-        raise ValueError(f"{name}: expected 3 values, got {len(values)}")
+def _three(v: ArrayLike, name: str) -> NDArray[np.float64]:
+    values = np.asarray(v, dtype=float).ravel()
+    if values.shape != (3,):
+        raise ValueError(f"{name}: expected 3 values, got {values.size}")
     return values
 
 
@@ -193,7 +222,7 @@ class DepthSensor:
     def measure(self, depth: float) -> float:
         """One sample (m) of the ideal depth of the pressure port (m)."""
         c = self.config
-        return _quantise(float(depth) + c.offset + self._noise.next()[0], c.resolution)
+        return float(_quantise(float(depth) + c.offset + self._noise.next()[0], c.resolution))
 
 
 class Magnetometer:
@@ -299,12 +328,27 @@ class SensorSuite:
 
     def sample(self, t: float, signals: SensorSignals) -> Measurements:
         """Take the samples due at time ``t`` (s, non-decreasing) from the signals at ``t``."""
-        return self._sample(float(t), signals.depth, signals.specific_force,
-                            signals.angular_rate, signals.heading)
+        return self._sample(float(t), signals.depth,
+                            np.concatenate((_three(signals.specific_force, "specific_force"),
+                                            _three(signals.angular_rate, "angular_rate"))),
+                            signals.heading)
 
-    def _sample(self, t: float, depth: float, specific_force: ArrayLike,
-                angular_rate: ArrayLike, heading: float) -> Measurements:
-        imu = self.imu.measure(specific_force, angular_rate) if self._due("imu", t) else None
+    def sample_flat(self, t: float, signals: NDArray[np.float64]) -> Measurements:
+        """:meth:`sample` of the signals given flat, as the plant's outputs come.
+
+        Parameters
+        ----------
+        t : float
+            Time, s (non-decreasing).
+        signals : ndarray, shape (11,)
+            The fields of :class:`satsta.plant.SensorSignals` in order: depth,
+            specific force (3), angular rate (3), magnetic field (3), heading.
+        """
+        return self._sample(float(t), signals[0], signals[1:7], signals[10])
+
+    def _sample(self, t: float, depth: float, imu_signals: NDArray[np.float64],
+                heading: float) -> Measurements:
+        imu = self.imu.measure_stacked(imu_signals) if self._due("imu", t) else None
         z = self.depth.measure(depth) if self._due("depth", t) else None
         mag = self.magnetometer.measure(heading) if self._due("magnetometer", t) else None
         return Measurements(t, imu, z, mag)
@@ -335,8 +379,9 @@ class SensorSuite:
         z = np.asarray(depth, dtype=float).reshape(n)
         psi = np.asarray(heading, dtype=float).reshape(n)
         rows = np.full((n, 14), math.nan)  # accel, gyro, both biases, depth, heading
+        imu_signals = np.hstack((f, w))
         for i in range(n):
-            m = self._sample(float(t[i]), z[i], f[i], w[i], psi[i])
+            m = self._sample(float(t[i]), z[i], imu_signals[i], psi[i])
             if m.imu is None:
                 raise ValueError(f"t[{i}] = {t[i]!r} s is not an IMU sample time")
             rows[i, :12] = np.concatenate((m.imu.accel, m.imu.gyro, self.imu.last_accel_bias,
