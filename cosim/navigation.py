@@ -2,11 +2,17 @@
 
 The block runs at the IMU rate. At each step it takes the plant's ideal sensor
 signals at t (:class:`satsta.plant.SensorSignals`, which the AUVPlant FMU
-outputs), samples the sensors that are due, steps the filter, and outputs η̂,
-η̂̇ for the controller. x and y are not
-observable from these sensors: they are output as 0 (and their rates as 0), and
-a scenario that uses the filter must leave them uncontrolled, as the paper's
-experiments did. The plant's truth is never passed to the controller.
+outputs), samples the sensors that are due and hands the samples to the
+filter, which buffers the IMU samples and steps at its epochs
+(:mod:`estimation.ekf`: the aiding instants, and at least ``filter_rate``,
+20 Hz by default). At an epoch the block outputs the new η̂, η̂̇ and their σ
+for the controller; between epochs they hold. The block runs before the
+controller, so a controller sampled on the epoch grid (the scenarios' 20 Hz)
+gets the estimate of its own instant; a faster one gets estimates up to one
+epoch old. x and y are not observable from these sensors: they are output as
+0 (and their rates as 0), and a scenario that uses the filter must leave them
+uncontrolled, as the paper's experiments did. The plant's truth is never
+passed to the controller.
 
 The master calls every Python block once at t = 0 *before* the FMUs are
 initialised (so that their t = 0 inputs exist), then again at t = 0 in its
@@ -27,9 +33,8 @@ from typing import Any
 import numpy as np
 
 from cosim.master import PythonBlock
-from estimation import EkfConfig, NavigationEKF, SensorConfig, SensorSuite
+from estimation import EkfConfig, Estimate, NavigationEKF, SensorConfig, SensorSuite
 from satsta.config import Table
-from satsta.plant import SensorSignals
 
 DOF6 = range(1, 7)
 AXES = range(1, 4)
@@ -50,6 +55,10 @@ NAV_OUT = ([f"eta_hat[{i}]" for i in DOF6] + [f"eta_hat_dot[{i}]" for i in DOF6]
            + [f"specific_force_meas[{i}]" for i in AXES]
            + [f"angular_rate_meas[{i}]" for i in AXES])
 _N_ESTIMATE = 24  # the outputs of Estimate.flat
+# Where the held samples go among the outputs.
+_DEPTH, _HEADING = _N_ESTIMATE, _N_ESTIMATE + 1
+_ACCEL = slice(_N_ESTIMATE + 2, _N_ESTIMATE + 5)
+_GYRO = slice(_N_ESTIMATE + 5, _N_ESTIMATE + 8)
 
 
 class Navigation:
@@ -58,37 +67,36 @@ class Navigation:
     def __init__(self, sensors: SensorConfig, estimator: EkfConfig, seed: int) -> None:
         self.suite = SensorSuite(sensors, seed)
         self.ekf = NavigationEKF(estimator)
-        self.t_last: float | None = None
-        # The latest sample of each sensor, held until the next one: depth,
-        # heading, specific force (3), angular rate (3).
-        self._meas = np.zeros(len(NAV_OUT) - _N_ESTIMATE)
+        self.t_last = -math.inf
+        self._estimate: Estimate | None = None
 
     def __call__(self, t: float, inputs: np.ndarray, out: np.ndarray) -> None:
-        if self.t_last is None and not inputs[1:4].any():
+        if t <= self.t_last:
+            return  # a repeated call: the outputs of t_last hold
+        if self.t_last == -math.inf and not inputs[1:4].any():
             out[:] = 0.0  # the master's pre-initialisation call: no plant outputs yet
             return
-        if self.t_last is not None and t <= self.t_last:
-            return  # a repeated call: the outputs of t_last hold
         self.t_last = t
-        # Views of the master's input buffer: the sensors read them at once.
-        signals = SensorSignals(float(inputs[0]), inputs[1:4], inputs[4:7], inputs[7:10],
-                                float(inputs[10]))
-        m = self.suite.sample(t, signals)
+        # The inputs are SensorSignals' fields in order (SIGNALS_IN), the form
+        # SensorSuite.sample_flat reads without building a SensorSignals.
+        m = self.suite.sample_flat(t, inputs)
         if m.imu is None and not self.ekf.initialized:
             out[:] = 0.0
             return
-        estimate = self.ekf.step(t, m.imu, depth=m.depth, mag=m.mag)
-        meas = self._meas
+        estimate = self.ekf.step(t, m.imu, m.depth, m.mag)
+        # The master keeps a block's outputs between its calls: what is not
+        # written holds, the estimate between epochs and each sensor's sample
+        # until its next one.
+        if estimate is not self._estimate:
+            self._estimate = estimate
+            out[:_N_ESTIMATE] = estimate.flat(0.0)  # x, y and their rates output as 0
         if m.depth is not None:
-            meas[0] = m.depth
+            out[_DEPTH] = m.depth
         if m.mag is not None:
-            meas[1] = m.mag
+            out[_HEADING] = m.mag
         if m.imu is not None:
-            meas[2:5] = m.imu.accel
-            meas[5:8] = m.imu.gyro
-        # x, y and their rates are not estimated and output as 0.
-        out[:_N_ESTIMATE] = estimate.flat(0.0)
-        out[_N_ESTIMATE:] = meas
+            out[_ACCEL] = m.imu.accel
+            out[_GYRO] = m.imu.gyro
 
 
 Tables = Table | Mapping[str, Any] | None

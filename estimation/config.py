@@ -6,7 +6,7 @@ expected, e.g. ``nominal.toml: key 'sensors.imu.rate': expected a positive
 number, got 0``. Every key is optional and falls back to the default shown::
 
     [sensors.imu]
-    rate = 100.0                      # Hz; drives the filter's prediction
+    rate = 100.0                      # Hz; the filter's prediction integrates every sample
     gyro_noise_density = 8.7266e-5    # rad/s/√Hz (MPU-6000 datasheet: 0.005 °/s/√Hz)
     gyro_bias = [0.0, 0.0, 0.0]       # rad/s, constant part (after calibration)
     gyro_bias_random_walk = 1.0e-5    # rad/s/√s (assumed: the datasheet gives none)
@@ -247,9 +247,9 @@ _SENSORS = {"imu": ImuConfig, "depth": DepthConfig, "magnetometer": Magnetometer
 class SensorConfig:
     """The whole ``[sensors]`` table: IMU, depth sensor and magnetometer.
 
-    The depth and magnetometer rates may not exceed the IMU rate: the filter
-    predicts at the IMU rate, so a faster aiding sensor would have samples with
-    no prediction step to attach to.
+    The depth and magnetometer rates may not exceed the IMU rate: the filter's
+    epochs are IMU samples, so a faster aiding sensor would have samples with
+    no prediction to attach to.
     """
 
     imu: ImuConfig = field(default_factory=ImuConfig)
@@ -301,7 +301,7 @@ class EkfConfig(_Figures):
     gravity : float
         g, m/s² (use the vehicle's).
     imu_rate : float
-        Nominal IMU rate, Hz; sets the tilt-update decimation.
+        Nominal IMU rate, Hz; sets the tilt and the epoch decimation.
     gyro_noise_density, accel_noise_density : float
         White-noise densities, rad/s/√Hz and m/s²/√Hz (see :class:`ImuConfig`).
     gyro_bias_random_walk, accel_bias_random_walk : float
@@ -312,7 +312,14 @@ class EkfConfig(_Figures):
         σ of a heading sample, rad.
     tilt_rate : float
         Rate of the accelerometer tilt update, Hz (≤ ``imu_rate``; rounded to
-        an integer divisor of the IMU rate).
+        an integer divisor of the IMU rate, :attr:`tilt_decimation`).
+    filter_rate : float
+        The least rate of the filter's epochs, Hz (≤ ``imu_rate``; rounded to
+        an integer divisor of it, :attr:`filter_decimation`). Any aiding
+        sample makes an epoch too; between epochs the estimate holds, so a
+        consumer sampled faster than this sees an estimate up to one epoch
+        old. The default, 20 Hz, puts the epochs of the default sensors on
+        their aiding instants and on the grid of a 20 Hz controller.
     tilt_accel_gate : float
         Largest |‖f − b̂_a‖ − g| (m/s²) at which the tilt update is used.
     gate_probability : float
@@ -347,6 +354,7 @@ class EkfConfig(_Figures):
     depth_noise: float = 0.01
     heading_noise: float = HEADING_NOISE
     tilt_rate: float = 20.0
+    filter_rate: float = 20.0
     tilt_accel_gate: float = 0.5
     gate_probability: float = 0.999
     reset_after: int = 20
@@ -360,7 +368,8 @@ class EkfConfig(_Figures):
         "gravity": _positive, "imu_rate": _positive, "gyro_noise_density": _positive,
         "accel_noise_density": _positive, "gyro_bias_random_walk": _positive,
         "accel_bias_random_walk": _positive, "depth_noise": _positive,
-        "heading_noise": _positive, "tilt_rate": _positive, "tilt_accel_gate": _positive,
+        "heading_noise": _positive, "tilt_rate": _positive, "filter_rate": _positive,
+        "tilt_accel_gate": _positive,
         "gate_probability": _positive, "reset_after": _count,
         "initial_depth_std": _positive, "initial_heading_std": _positive,
         "initial_heave_rate_std": _positive, "initial_accel_bias_std": _positive,
@@ -369,11 +378,22 @@ class EkfConfig(_Figures):
     WHERE: ClassVar = "estimator_tuning."
 
     def _check(self, t: Table) -> None:
-        if self.tilt_rate > self.imu_rate:
-            raise t.problem("tilt_rate", f"{self.tilt_rate:g} Hz exceeds the IMU rate "
-                            f"({self.imu_rate:g} Hz)")
+        for name in ("tilt_rate", "filter_rate"):
+            rate = getattr(self, name)
+            if rate > self.imu_rate:
+                raise t.problem(name, f"{rate:g} Hz exceeds the IMU rate ({self.imu_rate:g} Hz)")
         if self.gate_probability > 1.0:
             raise t.fail("gate_probability", "a probability in (0, 1]", self.gate_probability)
+
+    @property
+    def tilt_decimation(self) -> int:
+        """IMU samples per tilt update: ``imu_rate / tilt_rate`` rounded, at least 1."""
+        return max(1, round(self.imu_rate / self.tilt_rate))
+
+    @property
+    def filter_decimation(self) -> int:
+        """IMU samples per epoch at the most: ``imu_rate / filter_rate`` rounded, at least 1."""
+        return max(1, round(self.imu_rate / self.filter_rate))
 
     @classmethod
     def from_sensors(cls, sensors: SensorConfig, gravity: float = 9.81,
@@ -409,6 +429,7 @@ class EkfConfig(_Figures):
             "depth_noise": sensors.depth.noise,
             "heading_noise": sensors.magnetometer.heading_noise,
             "tilt_rate": min(cls.tilt_rate, imu.rate),
+            "filter_rate": min(cls.filter_rate, imu.rate),
         }
         unknown = sorted(set(overrides) - set(cls.READERS))
         if unknown:

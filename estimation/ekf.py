@@ -1,35 +1,45 @@
-"""The navigation filter: filterpy's extended Kalman filter on the model of :mod:`estimation.model`.
+"""The navigation filter: filterpy's extended Kalman filter on :mod:`estimation.model`, by epochs.
 
-**Prediction**, at every IMU sample: the measured specific force and rate are
-the input u, the state is propagated by Heun's method across the interval
-between two samples (:meth:`NavigationEKF.predict_x`, filterpy's extension
-point), and P by filterpy's ``predict`` with the interval's F and Q, A and B
-taken at the interval's mean input.
+**Epochs.** The filter steps at aiding epochs, not at every IMU sample, as an
+aided INS does. An epoch is an IMU sample that comes with a depth or a heading
+sample, or at which the tilt update is due (every ``imu_rate / tilt_rate``-th
+IMU sample), and at least every ``imu_rate / filter_rate``-th one; both counts
+run on a fixed grid from the first sample. With the defaults (IMU 100 Hz;
+depth, heading, tilt and filter 20 Hz) the epochs are t = k · 0.05 s, the
+instants of the aiding samples. The IMU samples between two epochs are
+buffered, and each epoch makes one filterpy ``predict`` and one ``update``.
 
-**Updates**, each sensor at its own rate with its own R, sequentially, through
-filterpy's ``update``: depth and heading whenever a sample comes, the
-accelerometer tilt every ``imu_rate / tilt_rate`` IMU samples while
-|‖f_m − b̂_a‖ − g| ≤ ``tilt_accel_gate`` (otherwise the vehicle accelerates and
-the accelerometer does not point along gravity).
+**Prediction**, one filterpy ``predict`` across the buffered samples: x by
+Heun's method sample by sample (:meth:`NavigationEKF.predict_x`, filterpy's
+extension point; :func:`estimation.model.heun`), the same second-order
+mechanisation at the IMU rate; P with the whole epoch's F and Q
+(:func:`estimation.model.transition`: N samples of IMU white noise, not one
+over the epoch), A and B at the epoch's mean input.
 
-**Gate.** Before an update, its innovation y and S = H P Hᵀ + R give the NIS
-d² = yᵀ S⁻¹ y; above the chi-square quantile of ``gate_probability`` the sample
-is rejected and counted, not fused. Every update's NIS is recorded in
-:attr:`NavigationEKF.records`. After ``reset_after`` consecutive rejections of
-the depth or the heading the filter re-initialises that channel from the sample
+**Update**, one filterpy ``update`` with the epoch's aiding samples stacked
+(:mod:`estimation.aiding`: depth, heading and, while |‖f_m − b̂_a‖ − g| ≤
+``tilt_accel_gate``, the accelerometer tilt). Each sample is first gated on its
+own NIS from the prior: above the chi-square quantile of ``gate_probability``
+it is rejected, counted and left out of the stack. Every gated sample's NIS is
+in :attr:`NavigationEKF.records`; after ``reset_after`` consecutive rejections
+of the depth or the heading that channel is re-initialised from the sample
 (:meth:`NavigationEKF.reset_channel`).
 
-**Observability.** z, ż and b_a,z through depth; φ, θ and b_g,x, b_g,y through
-tilt; ψ and b_g,z through the heading; b_a,x, b_a,y only once the vehicle
-turns (see :mod:`estimation.model`), their variance staying near the prior
-until then.
+**Between epochs** :meth:`NavigationEKF.step` returns the last epoch's
+:class:`Estimate` (its ``t`` says which instant it is of); the navigation
+block's outputs hold. A consumer sampled on the epoch grid, as the 20 Hz
+controller is, always sees an estimate of its own instant; one sampled faster
+than ``filter_rate`` sees one up to 1/filter_rate − 1/imu_rate old (40 ms with
+the defaults): raise ``filter_rate`` to its rate, at most the IMU's.
 
-**Consistency range.** A Monte Carlo test (tests/test_ekf.py) holds NEES and NIS
-inside their 95 % bands with true biases drawn from a prior of 0.1 m/s² (≈ 10 mg,
-a calibrated MPU-6000) and 0.02 rad/s. With horizontal accelerometer biases of
-several tenths of m/s² the filter still converges, but until a turn separates
-bias from tilt the heave channel carries the second-order error
-(b_a,x² + b_a,y²)/(2g) that no linearisation represents, and NEES exceeds its band.
+**Observability.** z, ż, b_a,z through depth; φ, θ, b_g,x, b_g,y through tilt;
+ψ, b_g,z through the heading; b_a,x, b_a,y only once the vehicle turns (see
+:mod:`estimation.model`). **Consistency.** A Monte Carlo test
+(tests/test_ekf.py) holds NEES and NIS at the epochs inside their 95 % bands
+for true biases drawn from priors of 0.1 m/s² (a calibrated MPU-6000) and
+0.02 rad/s; with horizontal accelerometer biases of several tenths of m/s²,
+until a turn separates bias from tilt, the heave channel carries the
+second-order error (b_a,x² + b_a,y²)/(2g) that no linearisation represents.
 
 **Initialisation.** Unless ``x0`` and ``P0`` are given, the first step
 initialises the filter from its samples (and does not fuse them again): z from
@@ -42,22 +52,26 @@ step gets a wide prior (``initial_depth_std``, ``initial_heading_std``).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from itertools import pairwise
+from operator import add, mul
 from typing import Any
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.stats import chi2
 
 from estimation import model
+from estimation.aiding import Aiding, stack
 from estimation.config import EkfConfig
 from estimation.estimate import Estimate, UpdateRecord
-from estimation.model import DEPTH, DIM_X, HEADING, IBA, IBG, IPHI, IPSI, ITHETA, IW, IZ, TILT
+from estimation.model import DEPTH, DIM_X, HEADING, IBA, IBG, IPSI, ITHETA, IW, IZ, TILT
 from estimation.sensors import ImuSample
 from satsta.conventions import wrap_angle
 from satsta.kinematics import PITCH_MARGIN, PitchSingularityError
 
-__all__ = ["NavigationEKF"]
+__all__ = ["Aiding", "NavigationEKF"]
 
 _SENSORS = ("depth", "heading", "tilt")
 # What reset_channel re-initialises per channel: (state, config field of its σ).
@@ -74,7 +88,7 @@ class NavigationEKF(ExtendedKalmanFilter):
     filterpy's state is authoritative: ``x`` (1-D, length 11, see
     :data:`estimation.model.STATE_NAMES`), ``P``, ``F``, ``Q``, ``K``, ``y``,
     ``S``, ``SI``, ``z``, ``x_prior``, ``P_prior``, ``x_post``, ``P_post``
-    hold filterpy's meanings after every predict and update.
+    hold filterpy's meanings after every epoch's predict and update.
 
     Parameters
     ----------
@@ -92,8 +106,10 @@ class NavigationEKF(ExtendedKalmanFilter):
     >>> level = ImuSample(np.array([0.0, 0.0, -9.81]), np.zeros(3))
     >>> ekf.step(0.0, imu=level, depth=2.0, mag=0.5).eta[2:].round(6).tolist()
     [2.0, -0.0, 0.0, 0.5]
-    >>> float(ekf.step(0.01, imu=level).x[0].round(6))  # predicted: still 2 m deep
-    2.0
+    >>> ekf.step(0.01, imu=level).t  # between epochs: the estimate of t = 0 holds
+    0.0
+    >>> [ekf.step(k / 100, imu=level).t for k in range(2, 6)]  # the next epoch, 0.05 s
+    [0.0, 0.0, 0.0, 0.05]
     """
 
     def __init__(
@@ -115,22 +131,24 @@ class NavigationEKF(ExtendedKalmanFilter):
             if self.x.shape != (DIM_X,) or self.P.shape != (DIM_X, DIM_X):
                 raise ValueError(f"x0, P0: expected shapes ({DIM_X},), ({DIM_X}, {DIM_X})")
         self.t: float | None = None if t0 is None else float(t0)
-        # u = [f_m, ω_m] at the start of the next interval, and the latest.
-        self._u_prev: NDArray[np.float64] | None = None
-        self._u_last: NDArray[np.float64] | None = None
+        # The IMU samples since the last epoch, [f_m, ω_m] as floats, and their
+        # times; the first is the one at the filter's time t.
+        self._times: list[float] = []
+        self._inputs: list[list[float]] = []
         self._n_imu = 0
-        self._tilt_every = max(1, round(c.imu_rate / c.tilt_rate))
+        self._tilt_every, self._epoch_every = c.tilt_decimation, c.filter_decimation
+        self._estimate: Estimate | None = None
         # Per-sample white-noise variances of the IMU, ND² · f_s (estimation.config).
         self._var_a = c.accel_noise_density**2 * c.imu_rate
         self._var_g = c.gyro_noise_density**2 * c.imu_rate
         self._var_u = np.repeat((self._var_a, self._var_g), 3)
-        self._walk = np.diag(np.concatenate((np.zeros(5), np.full(3, c.accel_bias_random_walk**2),
-                                             np.full(3, c.gyro_bias_random_walk**2))))
-        self._r_depth = np.array([[c.depth_noise**2]])
-        self._r_heading = np.array([[c.heading_noise**2]])
+        self._walk = np.concatenate((np.zeros(5), np.full(3, c.accel_bias_random_walk**2),
+                                     np.full(3, c.gyro_bias_random_walk**2)))
+        self._r_depth = ((c.depth_noise**2,),)
+        self._r_heading = ((c.heading_noise**2,),)
         p = c.gate_probability
         self._gate = {m: math.inf if p >= 1.0 else float(chi2.ppf(p, m)) for m in (1, 2)}
-        #: Every update made so far, in order.
+        #: Every gated sample so far, in order.
         self.records: list[UpdateRecord] = []
         #: Counts per sensor: accepted (fused), rejected (by the gate), skipped
         #: (tilt not used while the vehicle accelerates), resets (channel
@@ -143,89 +161,93 @@ class NavigationEKF(ExtendedKalmanFilter):
     # ------------------------------------------------------------ prediction
 
     def predict_x(self, u: Any = 0) -> None:
-        """Propagate x over one IMU interval by Heun's method (overrides filterpy's).
+        """Propagate x across an epoch's IMU samples by Heun's method (overrides filterpy's).
 
-        Parameters
-        ----------
-        u : tuple (dt, u_start, u_end)
-            The interval (s) and the inputs [f_m, ω_m] at its start and end.
+        ``u`` is (inputs, steps): the N + 1 samples [f_m, ω_m] from the
+        filter's time on and the N intervals between them (:func:`estimation.model.heun`).
         """
-        dt, u_start, u_end = u
-        x = model.heun_step(self.x, u_start, u_end, dt, self.config.gravity)
+        x = model.heun(self.x, *u, self.config.gravity)
         model.wrap_state(x)
         self.x = x
 
-    def propagate(self, t: float, imu: ImuSample) -> None:
-        """The prediction from the filter's time to ``t`` with the IMU sample at ``t``.
+    @property
+    def buffered(self) -> int:
+        """How many IMU samples wait for the next epoch's prediction."""
+        return max(0, len(self._times) - 1)
 
-        Sets ``F`` and ``Q`` for the interval and calls filterpy's :meth:`predict`.
+    def propagate(self) -> None:
+        """The epoch's prediction from the filter's time across the buffered IMU samples.
+
+        Sets ``F`` and ``Q`` of the whole interval (A and B at its mean input,
+        the trapezoidal mean of the samples) and calls filterpy's
+        :meth:`predict` once.
 
         Raises
         ------
-        ValueError
-            If ``t`` does not advance.
+        RuntimeError
+            If no IMU sample is buffered.
         PitchSingularityError
             If the pitch estimate reaches the Euler singularity.
         """
-        self._propagate(float(t), np.concatenate((imu.accel, imu.gyro)))
-
-    def _propagate(self, t: float, u: NDArray[np.float64]) -> None:
-        if self.t is None or self._u_prev is None:
-            raise RuntimeError("propagate: the filter is not initialised (call step first)")
-        dt = t - self.t
-        if not dt > 0.0:
-            raise ValueError(f"EKF step at t = {t!r} s: time must advance (last {self.t!r} s)")
-        a, b = model.jacobians(self.x, 0.5 * (self._u_prev + u))
-        self.F, self.Q = model.transition(a, b, dt, self._var_u, self._walk)
-        self.predict(u=(dt, self._u_prev, u))
+        times, inputs = self._times, self._inputs
+        if len(times) < 2:
+            raise RuntimeError("propagate: no IMU sample buffered since the last epoch")
+        steps = [b - a for a, b in pairwise(times)]
+        dt = times[-1] - times[0]
+        # The trapezoidal mean: sample k weighs half the intervals either side of it.
+        weights = [0.5 * a / dt for a in map(add, [0.0, *steps], [*steps, 0.0])]
+        u_mean = [sum(map(mul, weights, u)) for u in zip(*inputs, strict=True)]
+        a, b = model.jacobians(self.x, u_mean)
+        self.F, self.Q = model.transition(a, b, dt, len(steps), self._var_u, self._walk)
+        self.predict(u=(inputs, steps))
         theta = self.x[ITHETA]
         if not abs(theta) < 0.5 * math.pi - PITCH_MARGIN:
             raise PitchSingularityError(
-                f"EKF step at t = {t!r} s: pitch estimate {theta!r} rad reached the Euler "
-                "singularity (Assumption 1)")
-        self.t = t
-        self._u_prev = u
+                f"EKF step at t = {times[-1]!r} s: pitch estimate {theta!r} rad reached the "
+                "Euler singularity (Assumption 1)")
+        self.t = times[-1]
+        self._times, self._inputs = [self.t], [inputs[-1]]
 
     # --------------------------------------------------------------- updates
 
-    def fuse(self, t: float, sensor: model.MeasurementModel, z: NDArray[np.float64],
-             R: NDArray[np.float64], args: tuple = ()) -> UpdateRecord:
-        """Gate one measurement on its NIS, then fuse it with filterpy's ``update``.
+    def fuse(self, t: float, aiding: Sequence[Aiding]) -> list[UpdateRecord]:
+        """Gate each sample on its own NIS from the prior, then fuse the accepted ones at once.
+
+        One filterpy ``update`` with the accepted samples stacked
+        (:func:`estimation.aiding.stack`); none when every sample is rejected.
 
         Parameters
         ----------
         t : float
             Time, s.
-        sensor : MeasurementModel
-            h, H and the residual (``estimation.model.DEPTH``, ...).
-        z : ndarray, shape (m,)
-            The measurement.
-        R : ndarray, shape (m, m)
-            Its noise covariance.
-        args : tuple
-            Further arguments of ``sensor.h`` and ``sensor.jacobian``.
+        aiding : sequence of Aiding
+            The samples of this instant.
 
         Returns
         -------
-        UpdateRecord
+        list of UpdateRecord
+            One per sample, in the order given.
         """
-        H = sensor.jacobian(self.x, *args)
-        hx = sensor.h(self.x, *args)
-        y = sensor.residual(z, hx)
-        S = np.dot(H, np.dot(self.P, H.T)) + R
-        # A 1×1 S needs no solve (numpy's costs several µs in checks alone).
-        nis = float(y[0] * y[0] / S[0, 0] if len(y) == 1 else y.dot(np.linalg.solve(S, y)))
-        accepted = nis <= self._gate[len(y)]
-        if accepted:
-            # filterpy evaluates H and h at this same x: hand it the gate's.
-            self.update(z, lambda _x: H, lambda _x: hx, R=R, residual=sensor.residual)
+        if not aiding:
+            return []
+        stacked = stack(aiding, self.x)
+        nis = stacked.nis(self.P)
+        accepted = [d2 <= self._gate[len(a.z)] for a, d2 in zip(aiding, nis, strict=True)]
+        if any(accepted):
+            if not all(accepted):
+                stacked = stacked.subset(accepted)
+            h, hx = stacked.h, stacked.hx
+            # filterpy evaluates H and h at this same x: hand it the stack's.
+            self.update(stacked.z, lambda _x: h, lambda _x: hx, R=stacked.r,
+                        residual=stacked.residual)
             if model.wrap_state(self.x):
                 self.x_post = self.x.copy()
-        return self._record(t, sensor.name, nis, len(y), accepted, float(z[0]))
+        return [self._record(t, a.sensor.name, d2, len(a.z), ok, a.z[0])
+                for a, d2, ok in zip(aiding, nis, accepted, strict=True)]
 
     def _record(self, t: float, sensor: str, nis: float, dof: int, accepted: bool,
                 sample: float) -> UpdateRecord:
-        """Count and record one gated update; reset a channel after a run of rejections."""
+        """Count and record one gated sample; reset a channel after a run of rejections."""
         rec = UpdateRecord(float(t), sensor, nis, dof, accepted)
         self.records.append(rec)
         if accepted:
@@ -241,10 +263,9 @@ class NavigationEKF(ExtendedKalmanFilter):
     def reset_channel(self, sensor: str, value: float) -> None:
         """Re-initialise the states a diverged channel observes from its sample.
 
-        ``"depth"``: z := the sample with variance σ_depth², ż and b_a,z back
-        to their prior variances. ``"heading"``: ψ := the sample with variance
-        σ_ψ², b_g,z back to its prior. Their cross-covariances are zeroed (the
-        old correlations described a state that was wrong).
+        Depth: z := the sample (variance σ_depth²), ż and b_a,z back to their
+        priors; heading: ψ := the sample (σ_ψ²), b_g,z back to its prior. Their
+        cross-covariances are zeroed: they described a state that was wrong.
 
         Parameters
         ----------
@@ -264,50 +285,37 @@ class NavigationEKF(ExtendedKalmanFilter):
         self.counts[sensor]["resets"] += 1
         self._rejected_run[sensor] = 0
 
-    def update_depth(self, t: float, depth: float) -> UpdateRecord:
-        """Fuse a depth sample (m): h(x) = z, R = σ_depth², gated."""
-        return self.fuse(t, DEPTH, np.array([float(depth)]), self._r_depth)
+    def depth_aiding(self, depth: float) -> Aiding:
+        """A depth sample (m): h(x) = z, R = σ_depth²."""
+        return Aiding(DEPTH, (float(depth),), self._r_depth)
 
-    def update_heading(self, t: float, heading: float) -> UpdateRecord:
-        """Fuse a heading sample (rad, any branch): h(x) = ψ, R = σ_ψ², residual wrapped."""
-        return self.fuse(t, HEADING, np.array([float(heading)]), self._r_heading)
+    def heading_aiding(self, heading: float) -> Aiding:
+        """A heading sample (rad, any branch): h(x) = ψ, R = σ_ψ², residual wrapped."""
+        return Aiding(HEADING, (float(heading),), self._r_heading)
 
-    def update_tilt(self, t: float, accel: ArrayLike) -> UpdateRecord | None:
-        """Fuse the roll and pitch the accelerometer sample f_m (m/s²) reads, unless accelerating.
+    def tilt_aiding(self, accel: ArrayLike) -> Aiding | None:
+        """The roll and pitch the accelerometer sample f_m (m/s²) reads, unless accelerating.
 
         Returns None (and counts a skip) when |‖f_m − b̂_a‖ − g| > ``tilt_accel_gate``.
         """
-        f = np.asarray(accel, dtype=float)
+        f = accel.tolist() if isinstance(accel, np.ndarray) else [float(v) for v in accel]
         c = self.config
-        if abs(math.dist(f.tolist(), self.x[IBA].tolist()) - c.gravity) > c.tilt_accel_gate:
+        if abs(math.dist(f, self.x[IBA].tolist()) - c.gravity) > c.tilt_accel_gate:
             self.counts["tilt"]["skipped"] += 1
             return None
-        g_m = model.tilt_jacobian(f)
-        r = self._var_a * np.dot(g_m, g_m.T)
-        return self.fuse(t, TILT, model.tilt(f), r, args=(c.gravity,))
+        return Aiding(TILT, *model.tilt_measurement(f, self._var_a), (c.gravity,))
 
     # ------------------------------------------------------------------ steps
 
     def initialize(self, t: float, imu: ImuSample, depth: float | None, mag: float | None) -> None:
-        """Initialise x and P from the first samples (see the module docstring)."""
+        """Initialise x and P from the first samples (:func:`estimation.model.initial_state`)."""
         c = self.config
-        g_f = model.tilt_jacobian(imu.accel)
-        x = np.zeros(DIM_X)
-        p = np.zeros((DIM_X, DIM_X))
-        x[IZ] = 0.0 if depth is None else float(depth)
-        p[IZ, IZ] = (c.initial_depth_std if depth is None else c.depth_noise) ** 2
-        p[IW, IW] = c.initial_heave_rate_std**2
-        x[IPHI : ITHETA + 1] = model.tilt(imu.accel)
-        x[IPSI] = 0.0 if mag is None else wrap_angle(float(mag))
-        p[IPSI, IPSI] = (c.initial_heading_std if mag is None else c.heading_noise) ** 2
-        pb = c.initial_accel_bias_std**2
-        # Tilt error G (b_a + n), bias error −b_a: their joint covariance.
-        p[IPHI : ITHETA + 1, IPHI : ITHETA + 1] = (pb + self._var_a) * np.dot(g_f, g_f.T)
-        p[IPHI : ITHETA + 1, IBA] = -pb * g_f
-        p[IBA, IPHI : ITHETA + 1] = -pb * g_f.T
-        p[IBA, IBA] = pb * np.eye(3)
-        p[IBG, IBG] = c.initial_gyro_bias_std**2 * np.eye(3)
-        self.x, self.P = x, p
+        self.x, self.P = model.initial_state(
+            imu.accel, depth, mag,
+            depth_var=(c.initial_depth_std if depth is None else c.depth_noise) ** 2,
+            heading_var=(c.initial_heading_std if mag is None else c.heading_noise) ** 2,
+            heave_rate_var=c.initial_heave_rate_std**2, accel_bias_var=c.initial_accel_bias_std**2,
+            gyro_bias_var=c.initial_gyro_bias_std**2, accel_noise_var=self._var_a)
         self.t = float(t)
         self.initialized = True
 
@@ -318,7 +326,7 @@ class NavigationEKF(ExtendedKalmanFilter):
         depth: float | None = None,
         mag: float | None = None,
     ) -> Estimate:
-        """Advance the filter to ``t``: predict with the IMU, then fuse what was sampled.
+        """Take the samples of ``t``; at an epoch, predict across the buffer and fuse.
 
         Parameters
         ----------
@@ -333,6 +341,7 @@ class NavigationEKF(ExtendedKalmanFilter):
         Returns
         -------
         Estimate
+            At an epoch, the estimate of ``t``; otherwise the last epoch's.
 
         Raises
         ------
@@ -342,50 +351,49 @@ class NavigationEKF(ExtendedKalmanFilter):
             The pitch estimate reached ±π/2.
         """
         t = float(t)
-        n_records = len(self.records)
-        if imu is None:
-            if self._u_last is None:
-                raise ValueError(f"EKF step at t = {t!r} s: the first step needs an IMU sample")
-            u = self._u_last
-            imu = ImuSample(u[:3], u[3:])
+        if imu is not None:
+            u = imu.accel.tolist() + imu.gyro.tolist()
+        elif self._inputs:
+            u = self._inputs[-1]
         else:
-            u = np.concatenate((imu.accel, imu.gyro))
-        tilt_due = True
+            raise ValueError(f"EKF step at t = {t!r} s: the first step needs an IMU sample")
         if not self.initialized:
-            self.initialize(t, imu, depth, mag)
-            # These samples were consumed by the initialisation: fusing them
-            # again would count the same information twice.
-            depth = mag = None
-            tilt_due = False
-            self._u_prev = u
-        elif self._u_prev is None:
-            # Given x0, P0: the state is at t0 (or at this step without t0).
-            self._u_prev = u
-            if self.t is None:
-                self.t = t
-            elif t < self.t:
+            # The samples are consumed by the initialisation: fusing them again
+            # would count the same information twice.
+            self.initialize(t, ImuSample(np.array(u[:3]), np.array(u[3:])), depth, mag)
+            self._times, self._inputs, self._n_imu = [t], [u], 1
+            return self._publish(())
+        if not self._times:  # given x0, P0: the state is at t0, or at this step
+            if self.t is not None and t < self.t:
                 raise ValueError(f"EKF step at t = {t!r} s: before t0 = {self.t!r} s")
-            elif t > self.t:
-                self._propagate(t, u)
-        else:
-            self._propagate(t, u)
-        self._u_last = u
-        self._n_imu += 1
-        if depth is not None:
-            self.update_depth(t, depth)
+            self._times, self._inputs = [t if self.t is None else self.t], [u]
+            self.t = self._times[0]
+        elif not t > self._times[-1]:
+            raise ValueError(f"EKF step at t = {t!r} s: time must advance "
+                             f"(last {self._times[-1]!r} s)")
+        if t > self._times[-1]:
+            self._times.append(t)
+            self._inputs.append(u)
+        n, self._n_imu = self._n_imu, self._n_imu + 1
+        tilt_due = n % self._tilt_every == 0
+        if (depth is None and mag is None and not tilt_due and n % self._epoch_every
+                and self._estimate is not None):
+            return self._estimate
+        if self.buffered:
+            self.propagate()
+        aiding = [] if depth is None else [self.depth_aiding(depth)]
         if mag is not None:
-            self.update_heading(t, mag)
-        if tilt_due and (self._n_imu - 1) % self._tilt_every == 0:
-            self.update_tilt(t, imu.accel)
-        return self.estimate(tuple(self.records[n_records:]))
+            aiding.append(self.heading_aiding(mag))
+        if tilt_due and (tilt := self.tilt_aiding(u[:3])) is not None:
+            aiding.append(tilt)
+        return self._publish(tuple(self.fuse(t, aiding)))
+
+    def _publish(self, updates: tuple[UpdateRecord, ...]) -> Estimate:
+        self._estimate = self.estimate(updates)
+        return self._estimate
 
     def estimate(self, updates: tuple[UpdateRecord, ...] = ()) -> Estimate:
-        """The current :class:`Estimate`, with ``updates`` (those of the current step) attached."""
-        return Estimate(
-            math.nan if self.t is None else float(self.t),
-            self.x.copy(),
-            self.P.copy(),
-            None if self._u_last is None else self._u_last[3:].copy(),
-            self._var_g,
-            updates,
-        )
+        """The current :class:`Estimate`, with ``updates`` (those of the current epoch) attached."""
+        gyro = np.array(self._inputs[-1][3:]) if self._inputs else None
+        return Estimate(math.nan if self.t is None else float(self.t), self.x.copy(),
+                        self.P.copy(), gyro, self._var_g, updates)

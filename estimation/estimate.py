@@ -9,25 +9,13 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from estimation.model import IBG, IPHI, IPSI, ITHETA, IW, IZ
-from satsta.kinematics import euler_rate_matrix
+from estimation.model import IBG, IPHI, IPSI, ITHETA, IW, IZ, euler_rates
 
 __all__ = ["Estimate", "UpdateRecord"]
 
 # The rows and columns of P that η̂'s estimated entries [z, φ, θ, ψ] take.
 _ETA_STATES = np.array([IZ, IPHI, ITHETA, IPSI])
-# Where x and y (not estimated) sit in the output of Estimate.flat.
-_XY_OUT = np.array([0, 1, 6, 7, 12, 13, 18, 19])
 _XY_NAN = np.array([math.nan, math.nan])
-# Estimate.flat gathers its outputs from [x (11), diag P (11), Euler rates (3),
-# their variances (3), fill (1)]: the index of each output in that pool.
-_X, _VAR, _RATE, _RATE_VAR, _FILL = 0, 11, 22, 25, 28
-_FLAT_FROM = np.array(
-    [_FILL, _FILL, IZ, IPHI, ITHETA, IPSI]
-    + [_FILL, _FILL, IW, _RATE, _RATE + 1, _RATE + 2]
-    + [_FILL, _FILL] + [_VAR + i for i in (IZ, IPHI, ITHETA, IPSI)]
-    + [_FILL, _FILL, _VAR + IW, _RATE_VAR, _RATE_VAR + 1, _RATE_VAR + 2])
-_EYE3 = np.eye(3)
 
 
 class UpdateRecord(NamedTuple):
@@ -66,7 +54,7 @@ class Estimate:
     Attributes
     ----------
     t : float
-        Time, s.
+        Time, s: the epoch this estimate is of.
     x : ndarray, shape (11,)
         State, ordered as :data:`estimation.model.STATE_NAMES`.
     P : ndarray, shape (11, 11)
@@ -76,7 +64,7 @@ class Estimate:
     gyro_variance : float
         Per-sample white-noise variance of the gyro, (rad/s)².
     updates : tuple of UpdateRecord
-        The updates made at this step.
+        The samples gated at this estimate's epoch.
     """
 
     t: float
@@ -86,17 +74,26 @@ class Estimate:
     gyro_variance: float = 0.0
     updates: tuple[UpdateRecord, ...] = ()
 
-    def _euler_rate_matrix(self) -> NDArray[np.float64]:
-        return euler_rate_matrix(self.x[IPHI], self.x[ITHETA])
+    def _rates(self, x: list[float], full: bool = True) -> tuple[list[float], list]:
+        """[φ̇, θ̇, ψ̇] = T(Θ̂)(ω_m − b̂_g) and their covariance T (P_bg + σ_g² I) Tᵀ, in floats.
 
-    def _euler_rates(self, t_mat: NDArray[np.float64]) -> NDArray[np.float64]:
-        """[φ̇, θ̇, ψ̇] = T(Θ̂)(ω_m − b̂_g)."""
-        w = np.zeros(3) if self.gyro is None else self.gyro
-        return np.dot(t_mat, w - self.x[IBG])
-
-    def _euler_rate_cov(self, t_mat: NDArray[np.float64]) -> NDArray[np.float64]:
-        """T (P_bg + σ_g² I) Tᵀ: gyro white noise plus bias uncertainty, first order."""
-        return np.dot(t_mat, self.P[IBG, IBG] + self.gyro_variance * _EYE3).dot(t_mat.T)
+        ``x`` is the state as floats. The covariance is first order (gyro
+        white noise plus bias uncertainty); with ``full`` False only its
+        diagonal, the variances.
+        """
+        t_mat = euler_rates(x[IPHI], x[ITHETA])
+        gyro = (0.0, 0.0, 0.0) if self.gyro is None else self.gyro.tolist()
+        w0, w1, w2 = (g - b for g, b in zip(gyro, x[IBG], strict=True))
+        (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = self.P[IBG, IBG].tolist()
+        v = self.gyro_variance
+        c00, c11, c22 = c00 + v, c11 + v, c22 + v
+        rates = [a * w0 + b * w1 + c * w2 for a, b, c in t_mat]
+        tc = [(a * c00 + b * c10 + c * c20, a * c01 + b * c11 + c * c21,
+               a * c02 + b * c12 + c * c22) for a, b, c in t_mat]
+        if not full:
+            return rates, [p * a + q * b + r * c for (p, q, r), (a, b, c) in zip(tc, t_mat,
+                                                                                  strict=True)]
+        return rates, [[p * a + q * b + r * c for a, b, c in t_mat] for p, q, r in tc]
 
     @property
     def eta(self) -> NDArray[np.float64]:
@@ -106,8 +103,7 @@ class Estimate:
     @property
     def eta_dot(self) -> NDArray[np.float64]:
         """η̂̇ = [NaN, NaN, ż, φ̇, θ̇, ψ̇]."""
-        return np.concatenate((_XY_NAN, self.x[IW : IW + 1],
-                               self._euler_rates(self._euler_rate_matrix())))
+        return np.concatenate((_XY_NAN, self.x[IW : IW + 1], self._rates(self.x.tolist())[0]))
 
     @property
     def eta_cov(self) -> NDArray[np.float64]:
@@ -126,7 +122,7 @@ class Estimate:
         cov = np.full((6, 6), math.nan)
         cov[2:, 2:] = 0.0
         cov[2, 2] = self.P[IW, IW]
-        cov[3:, 3:] = self._euler_rate_cov(self._euler_rate_matrix())
+        cov[3:, 3:] = self._rates(self.x.tolist())[1]
         return cov
 
     @property
@@ -137,8 +133,8 @@ class Estimate:
     @property
     def eta_dot_std(self) -> NDArray[np.float64]:
         """1σ of η̂̇ (as :attr:`eta_std`)."""
-        return np.concatenate((_XY_NAN, _std(self.P[IW : IW + 1, IW]),
-                               _std(self._euler_rate_cov(self._euler_rate_matrix()).diagonal())))
+        variances = self._rates(self.x.tolist(), full=False)[1]
+        return np.concatenate((_XY_NAN, _std(np.array([self.P[IW, IW], *variances]))))
 
     def filled(
         self, eta_xy: ArrayLike = (0.0, 0.0), eta_dot_xy: ArrayLike = (0.0, 0.0)
@@ -152,20 +148,17 @@ class Estimate:
     def flat(self, fill: float = 0.0) -> NDArray[np.float64]:
         """η̂, η̂̇, σ(η̂), σ(η̂̇) as one array of 24, the x and y entries set to ``fill``.
 
-        What the navigation block outputs (:data:`cosim.navigation.NAV_OUT`):
-        the values of :attr:`eta`, :attr:`eta_dot`, :attr:`eta_std` and
-        :attr:`eta_dot_std`, gathered in one pass (the block needs them at
-        every IMU step).
+        What the navigation block outputs (:data:`cosim.navigation.NAV_OUT`)
+        at each epoch: the values of :attr:`eta`, :attr:`eta_dot`,
+        :attr:`eta_std` and :attr:`eta_dot_std`, in one pass of float arithmetic.
         """
-        t_mat = self._euler_rate_matrix()
-        rate_var = np.einsum("ij,jk,ik->i", t_mat,
-                             self.P[IBG, IBG] + self.gyro_variance * _EYE3, t_mat)
-        pool = np.concatenate((self.x, self.P.diagonal(), self._euler_rates(t_mat), rate_var,
-                               (fill,)))
-        out = pool[_FLAT_FROM]
-        out[12:] = _std(out[12:])
-        out[_XY_OUT] = fill  # after the square roots: a negative fill stays as given
-        return out
+        x = self.x.tolist()
+        var = self.P.diagonal().tolist()
+        rates, rate_var = self._rates(x, full=False)
+        sd = [math.sqrt(v) if v > 0.0 else 0.0 for v in (var[IZ], var[IPHI], var[ITHETA], var[IPSI],
+                                                          var[IW], *rate_var)]
+        return np.array([fill, fill, x[IZ], x[IPHI], x[ITHETA], x[IPSI],
+                         fill, fill, x[IW], *rates, fill, fill, *sd[:4], fill, fill, *sd[4:]])
 
 
 def _std(variances: NDArray[np.float64]) -> NDArray[np.float64]:

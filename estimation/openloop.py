@@ -226,6 +226,10 @@ def true_states(motion: Motion, series: MeasurementSeries) -> NDArray[np.float64
 class FilterRun:
     """The filter's outputs along a measurement series.
 
+    Row i holds the estimate the filter hands out at step i: at an epoch the
+    estimate of t[i], between epochs the last epoch's (``epoch`` tells which;
+    compare with the truth at the epochs).
+
     Attributes
     ----------
     t : ndarray, shape (n,)
@@ -239,6 +243,8 @@ class FilterRun:
         All updates.
     counts : dict
         Accepted / rejected / skipped counts per sensor.
+    epoch : ndarray of bool, shape (n,)
+        True where step i was an epoch, so that row i is the estimate of t[i].
     """
 
     t: NDArray[np.float64]
@@ -248,6 +254,7 @@ class FilterRun:
     eta_dot: NDArray[np.float64]
     records: list[UpdateRecord]
     counts: dict[str, dict[str, int]]
+    epoch: NDArray[np.bool_]
 
     def nis(self, sensor: str) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray]:
         """The NIS of every update of one sensor.
@@ -276,6 +283,9 @@ def run_filter(
 ) -> FilterRun:
     """Run a fresh :class:`NavigationEKF` over a measurement series, one step per row.
 
+    The filter steps at its epochs (:mod:`estimation.ekf`); every row records
+    the estimate it hands out at that step.
+
     Parameters
     ----------
     series : MeasurementSeries
@@ -295,6 +305,7 @@ def run_filter(
     ps = np.empty((n, DIM_X, DIM_X))
     eta = np.empty((n, 6))
     eta_dot = np.empty((n, 6))
+    epoch = np.zeros(n, dtype=bool)
     for i in range(n):
         m = series.at(i)
         est = ekf.step(m.t, imu=m.imu, depth=m.depth, mag=m.mag)
@@ -302,7 +313,8 @@ def run_filter(
         ps[i] = est.P
         eta[i] = est.eta
         eta_dot[i] = est.eta_dot
-    return FilterRun(series.t.copy(), xs, ps, eta, eta_dot, ekf.records, ekf.counts)
+        epoch[i] = est.t == m.t
+    return FilterRun(series.t.copy(), xs, ps, eta, eta_dot, ekf.records, ekf.counts, epoch)
 
 
 def nees(

@@ -9,6 +9,7 @@ them by a margin and a mis-modelled one (wrong Q, R, sign or Jacobian) does not.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 
@@ -27,10 +28,7 @@ from estimation.openloop import (
     run_filter,
     true_states,
 )
-from satsta.config import ConfigError
 from satsta.conventions import wrap_angle
-from satsta.kinematics import euler_rate_matrix, rotation
-from satsta.plant import ideal_sensors
 from satsta.trajectory import Segment, Trajectory, nominal_depth_yaw
 
 RATE = 100.0
@@ -64,39 +62,6 @@ def _mc_trajectory() -> Trajectory:
     )
 
 
-# -------------------------------------------------------------- truth generation
-
-
-def test_prescribed_motion_is_self_consistent(leonard) -> None:
-    """Finite differences of the truth match its closed-form rates and accelerations."""
-    m = prescribed_motion(_times(20.0), nominal_depth_yaw(), roll=ROLL, pitch=PITCH, gravity=9.81)
-    h = 1.0 / RATE
-    for i in (150, 700, 1234):  # inside the depth and yaw moves
-        # Ṙ = R S(ω), the definition of the body rate.
-        r_dot = (rotation(*m.eta[i + 1, 3:]) - rotation(*m.eta[i - 1, 3:])) / (2 * h)
-        w = m.angular_rate[i]
-        s_w = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
-        np.testing.assert_allclose(r_dot, rotation(*m.eta[i, 3:]) @ s_w, atol=2e-6)
-        np.testing.assert_allclose(
-            euler_rate_matrix(*m.eta[i, 3:5]) @ w, m.eta_dot[i, 3:], atol=1e-12
-        )
-        # ω̇ and the earth acceleration by central differences.
-        np.testing.assert_allclose(
-            (m.nu[i + 1, 3:] - m.nu[i - 1, 3:]) / (2 * h), m.nu_dot[i, 3:], atol=1e-5
-        )
-        np.testing.assert_allclose(
-            (m.eta_dot[i + 1, :3] - m.eta_dot[i - 1, :3]) / (2 * h), m.eta_ddot[i, :3], atol=1e-6
-        )
-        # The vectorised specific force is what ideal_sensors computes from (η, ν, ν̇).
-        s = ideal_sensors(leonard, m.eta[i], m.nu[i], m.nu_dot[i])
-        np.testing.assert_allclose(s.specific_force, m.specific_force[i], atol=1e-12)
-        np.testing.assert_allclose(s.angular_rate, m.angular_rate[i], atol=1e-15)
-        r = rotation(*m.eta[i, 3:])
-        np.testing.assert_allclose(
-            r @ m.specific_force[i] + [0, 0, 9.81], m.eta_ddot[i, :3], atol=1e-12
-        )
-
-
 # ------------------------------------------------------------------ Monte Carlo
 
 MC_RUNS = 20
@@ -122,14 +87,16 @@ def monte_carlo() -> dict[str, np.ndarray]:
             sensors, initial_accel_bias_std=MC_ACCEL_PRIOR, initial_gyro_bias_std=MC_GYRO_PRIOR
         )
         run = run_filter(series, cfg)
-        x_true = true_states(motion, series)
-        nees_runs.append(nees(run.x, run.P, x_true))
-        marginal.append([nees(run.x, run.P, x_true, [j]) for j in range(DIM_X)])
+        # At the epochs: between them a row holds the last epoch's estimate.
+        ep = run.epoch
+        x_hat, p_hat, x_true = run.x[ep], run.P[ep], true_states(motion, series)[ep]
+        nees_runs.append(nees(x_hat, p_hat, x_true))
+        marginal.append([nees(x_hat, p_hat, x_true, [j]) for j in range(DIM_X)])
         for sensor, rows in nis.items():
             t, values, _ = run.nis(sensor)
             rows.append((t, values))
     out: dict[str, np.ndarray] = {
-        "t": motion.t,
+        "t": motion.t[run.epoch],  # the same epochs in every run: the sensors' schedule
         "anees": np.mean(nees_runs, axis=0),
         "marginal": np.mean(marginal, axis=0),  # (11, n)
     }
@@ -196,7 +163,9 @@ def _rmse(a: np.ndarray) -> float:
 
 def test_steady_state_accuracy_with_default_sensors(nominal) -> None:
     m, run = nominal["motion"], nominal["run"]
-    late = m.t >= 15.0  # after the biases have converged; includes the later moves
+    # After the biases have converged; includes the later moves. At the epochs,
+    # where the estimate is of the row's instant.
+    late = (m.t >= 15.0) & run.epoch
     depth = _rmse(run.eta[late, 2] - m.eta[late, 2])
     heave = _rmse(run.eta_dot[late, 2] - m.eta_dot[late, 2])
     yaw = math.degrees(_rmse(wrap_angle(run.eta[late, 5] - m.eta[late, 5])))
@@ -310,8 +279,9 @@ def test_one_second_dropout_is_bridged_by_prediction(short_case) -> None:
     )
     x_true = true_states(motion, series)
     err = state_error(run.x, x_true)
-    i0, i1 = 2000, 2099  # last update before, last prediction-only step
-    window = slice(i0, i1 + 100)
+    i0, i1 = 2000, 2095  # last update before, last prediction-only epoch
+    window = np.arange(i0, i1 + 100)
+    window = window[run.epoch[window]]
     for j, bound in ((0, 0.02), (4, math.radians(0.5))):
         sd = np.sqrt(run.P[window, j, j])
         assert np.all(np.abs(err[window, j]) < 4.0 * sd), STATE_NAMES[j]
@@ -331,7 +301,7 @@ def test_persistent_depth_offset_resets_the_channel(short_case) -> None:
     run = run_filter(dataclasses.replace(series, depth=jumped), cfg)
     assert run.counts["depth"]["resets"] == 1
     assert run.counts["depth"]["rejected"] >= cfg.reset_after
-    late = motion.t >= 23.0
+    late = (motion.t >= 23.0) & run.epoch
     np.testing.assert_allclose(run.x[late, 0], motion.eta[late, 2] + 0.5, atol=0.02)
 
 
@@ -350,18 +320,83 @@ def test_yaw_through_the_branch_cut_behaves_as_anywhere_else() -> None:
         motion = _motion(traj, 15.0)
         series = measure(motion, SensorConfig(), seed=9)
         run = run_filter(series, EkfConfig())
-        return wrap_angle(run.eta[:, 5] - motion.eta[:, 5]), run.x[:, 4], series.mag
+        ep = run.epoch
+        return wrap_angle(run.eta[ep, 5] - motion.eta[ep, 5]), run.x[:, 4], series.mag, ep
 
-    err_cut, psi_cut, mag_cut = yaw_error(170.0)
-    err_ref, _, _ = yaw_error(10.0)
+    err_cut, psi_cut, mag_cut, ep = yaw_error(170.0)
+    err_ref, _, _, _ = yaw_error(10.0)
     heading = mag_cut[~np.isnan(mag_cut)]
     assert heading.max() > 3.0 and heading.min() < -2.5  # the samples did wrap
     assert np.all((psi_cut > -math.pi) & (psi_cut <= math.pi))
     np.testing.assert_allclose(err_cut, err_ref, atol=1e-9)
-    assert np.max(np.abs(err_cut[_times(15.0) >= 5.0])) < math.radians(0.5)
+    assert np.max(np.abs(err_cut[_times(15.0)[ep] >= 5.0])) < math.radians(0.5)
 
 
 # -------------------------------------------------------------------------- API
+
+
+def test_the_filter_steps_at_its_epochs_and_holds_between() -> None:
+    """Epochs at the aiding instants and at least every imu_rate / filter_rate samples."""
+    sensors = SensorConfig()
+    series = measure(_motion(nominal_depth_yaw(), 2.0), sensors, seed=2)
+    run = run_filter(series, EkfConfig.from_sensors(sensors))
+    k = np.arange(len(series))
+    np.testing.assert_array_equal(run.epoch, k % 5 == 0)  # 100 Hz IMU, 20 Hz aiding
+    np.testing.assert_array_equal(run.x[1:5], np.repeat(run.x[:1], 4, axis=0))  # held
+    assert {r.t for r in run.records} == set(series.t[k % 5 == 0][1:])
+    # Without aiding (no depth or heading, the tilt at 2 Hz) the filter rate still holds.
+    silent = dataclasses.replace(series, depth=np.full(len(series), np.nan),
+                                 mag=np.full(len(series), np.nan))
+    for rate, every in ((20.0, 5), (50.0, 2), (100.0, 1)):
+        cfg = EkfConfig.from_sensors(sensors, tilt_rate=2.0, filter_rate=rate)
+        np.testing.assert_array_equal(run_filter(silent, cfg).epoch, k % every == 0)
+    ekf = NavigationEKF(EkfConfig())
+    level = ImuSample(np.array([0.0, 0.0, -9.81]), np.zeros(3))
+    first = ekf.step(0.0, imu=level, depth=1.0, mag=0.0)
+    assert ekf.step(0.01, imu=level) is first and ekf.buffered == 1
+    assert ekf.step(0.02, imu=level, depth=1.0).t == 0.02 and ekf.buffered == 0  # aiding
+
+
+def _aiding(ekf: NavigationEKF, depth_offset: float) -> list:
+    """Depth, heading and tilt samples near the filter's own prediction of them."""
+    z, _, phi, theta, psi = ekf.x[:5]
+    g = ekf.config.gravity
+    reading = g * np.array([math.sin(theta), -math.cos(theta) * math.sin(phi),
+                            -math.cos(theta) * math.cos(phi)]) + ekf.x[5:8] + 0.01
+    return [ekf.depth_aiding(z + depth_offset), ekf.heading_aiding(psi + 0.01),
+            ekf.tilt_aiding(reading)]
+
+
+def test_one_stacked_update_is_the_sequential_updates_at_the_prior() -> None:
+    """Block-diagonal R, stacked H and the wrapped residual: one update equals one per
+    sensor, each linearised at the prior (the order does not matter then)."""
+    ekf, _ = _warm()
+    aiding = _aiding(ekf, 0.003)
+    x0, p0 = ekf.x.copy(), ekf.P.copy()
+    records = ekf.fuse(1.0, aiding)
+    assert [r.accepted for r in records] == [True, True, True]
+    seq = ExtendedKalmanFilter(dim_x=DIM_X, dim_z=1)
+    seq.x, seq.P = x0.copy(), p0.copy()
+    for a in reversed(aiding):
+        h, hx = a.sensor.jacobian(x0, *a.args), a.sensor.h(x0, *a.args)
+        seq.update(np.array(a.z), lambda _x, h=h: h, lambda x, h=h, hx=hx: hx + h @ (x - x0),
+                   R=np.array(a.R), residual=a.sensor.residual)
+    np.testing.assert_allclose(ekf.x, seq.x, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ekf.P, seq.P, rtol=1e-7, atol=1e-14)
+
+
+def test_each_sensor_is_gated_on_its_own_nis() -> None:
+    """A depth outlier is left out of the stack; the heading and tilt are fused as if alone."""
+    ekf, _ = _warm()
+    twin = copy.deepcopy(ekf)
+    records = ekf.fuse(1.0, _aiding(ekf, 1.0))
+    assert [r.accepted for r in records] == [False, True, True]
+    assert records[0].nis > 1e3 and [r.dof for r in records] == [1, 1, 2]
+    twin.fuse(1.0, _aiding(twin, 1.0)[1:])
+    np.testing.assert_array_equal(ekf.x, twin.x)
+    np.testing.assert_array_equal(ekf.P, twin.P)
+    # The NIS is from the prior, so the heading's is the same with or without the depth.
+    assert records[1].nis == twin.records[-2].nis
 
 
 def test_step_api_and_estimate_contents() -> None:
@@ -399,26 +434,6 @@ def test_given_initial_state_is_used_and_propagated() -> None:
         NavigationEKF(EkfConfig(), x0=x0)
 
 
-def test_config_validation_names_the_key() -> None:
-    with pytest.raises(ConfigError, match=r"unknown key 'estimator_tuning\.depth_nois'"):
-        EkfConfig.from_sensors(SensorConfig(), tuning={"depth_nois": 0.01})
-    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.depth_noise': expected a "
-                                          r"positive number, got 0"):
-        EkfConfig.from_sensors(SensorConfig(), tuning={"depth_noise": 0})
-    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.depth_noise'"):
-        EkfConfig.from_sensors(SensorConfig.from_mapping({"depth": {"noise": 0.0}}))
-    with pytest.raises(ConfigError, match=r"^EkfConfig: key 'estimator_tuning\.tilt_rate'"):
-        EkfConfig(tilt_rate=200.0)
-    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.reset_after': expected a "
-                                          r"whole number"):
-        EkfConfig(reset_after=2.5)
-    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.gate_probability'"):
-        EkfConfig.from_sensors(SensorConfig(), tuning={"gate_probability": 1.5})
-    cfg = EkfConfig.from_sensors(SensorConfig.from_mapping({"depth": {"noise": 0.02}}),
-                                 tuning={"reset_after": 5})
-    assert cfg.depth_noise == 0.02 and cfg.imu_rate == 100.0 and cfg.reset_after == 5
-
-
 # ------------------------------------------------------------- gating, filterpy's state
 
 
@@ -437,7 +452,7 @@ def test_gate_rejects_counts_and_leaves_the_state_untouched() -> None:
     ekf, _ = _warm()
     x, p = ekf.x.copy(), ekf.P.copy()
     before = dict(ekf.counts["depth"])
-    rec = ekf.update_depth(1.0, float(ekf.x[0]) + 1.0)  # a 1 m outlier
+    [rec] = ekf.fuse(1.0, [ekf.depth_aiding(float(ekf.x[0]) + 1.0)])  # a 1 m outlier
     assert not rec.accepted and rec.nis > chi2.ppf(ekf.config.gate_probability, 1)
     np.testing.assert_array_equal(ekf.x, x)
     np.testing.assert_array_equal(ekf.P, p)
@@ -453,7 +468,7 @@ def test_an_accepted_update_leaves_filterpys_state(sensor: str, index: int, offs
     c = ekf.config
     r = (c.depth_noise if sensor == "depth" else c.heading_noise) ** 2
     x, p = ekf.x.copy(), ekf.P.copy()
-    rec = getattr(ekf, f"update_{sensor}")(1.0, float(x[index]) + offset)
+    [rec] = ekf.fuse(1.0, [getattr(ekf, f"{sensor}_aiding")(float(x[index]) + offset)])
     assert rec.accepted and rec.dof == 1
     np.testing.assert_allclose(ekf.y, [offset], rtol=1e-9)
     np.testing.assert_allclose(ekf.S, [[p[index, index] + r]], rtol=1e-12)
@@ -466,27 +481,15 @@ def test_an_accepted_update_leaves_filterpys_state(sensor: str, index: int, offs
 
 
 def test_predict_sets_filterpys_F_Q_and_prior() -> None:
-    ekf, series = _warm()
-    m = series.at(len(series) - 1)
-    p0 = ekf.P.copy()
-    ekf.propagate(m.t, m.imu)
+    """One filterpy predict across the buffered samples, with the epoch's F and Q."""
+    ekf, _ = _warm()
+    assert ekf.buffered == 4  # the last step, 11.99 s, is 4 samples after the 11.95 s epoch
+    t0, p0 = ekf.t, ekf.P.copy()
+    ekf.propagate()
+    assert ekf.t == pytest.approx(t0 + 0.04) and ekf.buffered == 0
     np.testing.assert_allclose(ekf.P, ekf.F @ p0 @ ekf.F.T + ekf.Q, rtol=1e-12, atol=1e-20)
     np.testing.assert_array_equal(ekf.x_prior, ekf.x)
     np.testing.assert_array_equal(ekf.P_prior, ekf.P)
     assert np.all(np.linalg.eigvalsh(ekf.Q) > -1e-20)  # Q is a covariance
-
-
-def test_estimate_flat_is_its_properties() -> None:
-    """The navigation block's 24 outputs are η̂, η̂̇ and their σ, x and y filled."""
-    ekf, _ = _warm(3.0)
-    est = ekf.estimate()
-    flat = est.flat(-1.0)
-    eta, eta_dot = est.filled((-1.0, -1.0), (-1.0, -1.0))
-    np.testing.assert_allclose(flat[:6], eta, rtol=1e-15)
-    np.testing.assert_allclose(flat[6:12], eta_dot, rtol=1e-12)
-    np.testing.assert_allclose(flat[14:18], est.eta_std[2:], rtol=1e-12)
-    np.testing.assert_allclose(flat[20:24], est.eta_dot_std[2:], rtol=1e-12)
-    np.testing.assert_allclose(est.eta_std[2:] ** 2, np.diag(est.eta_cov)[2:], rtol=1e-12)
-    np.testing.assert_allclose(est.eta_dot_std[2:] ** 2, np.diag(est.eta_dot_cov)[2:],
-                               rtol=1e-12)
-    assert flat[[0, 1, 6, 7, 12, 13, 18, 19]].tolist() == [-1.0] * 8
+    with pytest.raises(RuntimeError, match="no IMU sample buffered"):
+        ekf.propagate()

@@ -28,7 +28,7 @@ from cosim.report import (
 from cosim.runner import build_system, run_law
 from cosim.scenario import SCENARIO_DIR, ScenarioError, load_scenario, scenario_names
 from estimation import EkfConfig, NavigationEKF, SensorConfig, SensorSuite
-from estimation.openloop import prescribed_motion
+from estimation.openloop import measure, prescribed_motion
 from satsta.conventions import wrap_angle
 from satsta.laws import LAW_NAMES
 from satsta.plant import SensorSignals, ideal_sensors
@@ -49,6 +49,7 @@ SEEDS = range(5)
 #: Initial transient of the filter (heave-rate and tilt convergence), s.
 TRANSIENT = 5.0
 DEPTH_OFFSET = 0.05  # m, the depth sensor's constant offset in the "never sees truth" test
+EPOCH = 0.05  # s, the filter's epoch period with the default sensors (estimation.ekf)
 
 _cache: dict[tuple, object] = {}
 
@@ -187,6 +188,12 @@ def test_run_csv_has_truth_measurements_and_estimates_side_by_side(tmp_path):
         assert column in header
 
 
+def _at_epochs(t: np.ndarray) -> np.ndarray:
+    """The recorded instants that are filter epochs (20 Hz): between them the estimate holds,
+    and compared with the truth it lags by up to 40 ms (0.7° in the 17°/s turns)."""
+    return np.isclose(np.round(t / EPOCH) * EPOCH, t, rtol=0.0, atol=1e-9)
+
+
 def test_estimate_figure_band_holds_the_truth():
     from matplotlib.collections import PolyCollection
 
@@ -201,13 +208,14 @@ def test_estimate_figure_band_holds_the_truth():
         assert len(bands) == 1, ax.get_title()
         truth = next(line for line in ax.get_lines() if line.get_label() == "truth")
         x, y = (np.asarray(v, dtype=float) for v in truth.get_data())
-        late = x >= TRANSIENT
+        late = (x >= TRANSIENT) & _at_epochs(x)
         inside = bands[0].get_paths()[0].contains_points(np.column_stack([x[late], y[late]]))
         assert inside.mean() >= 0.95, f"{ax.get_title()}: truth inside ±3σ {inside.mean():.3f}"
     # The same from the data, per quantity (the band is not trivially wide either).
+    late = (run.t >= TRANSIENT) & _at_epochs(run.t)
     for key, tr in estimate_tracks(run).items():
-        err = (tr.estimate - tr.truth)[run.t >= TRANSIENT]
-        sd = tr.sigma[run.t >= TRANSIENT]
+        err = (tr.estimate - tr.truth)[late]
+        sd = tr.sigma[late]
         assert np.mean(np.abs(err) <= 3.0 * sd) >= 0.95, key
         assert np.mean(np.abs(err) <= 0.5 * sd) < 0.9, key  # σ not inflated
 
@@ -364,3 +372,24 @@ def test_navigation_block_is_bit_identical_for_a_seed_and_matches_the_step_api(l
         held[2:] = m.imu.accel.tolist() + m.imu.gyro.tolist()
         assert a[k].tolist() == est.flat(0.0).tolist() + held
     assert ekf.counts["depth"]["accepted"] > 0 and ekf.counts["tilt"]["accepted"] > 0
+
+
+def test_estimate_flat_is_its_properties() -> None:
+    """The navigation block's 24 outputs are η̂, η̂̇ and their σ, x and y filled."""
+    sensors = SensorConfig()
+    ekf = NavigationEKF(EkfConfig.from_sensors(sensors))
+    series = measure(prescribed_motion(np.arange(301) / 100.0, nominal_depth_yaw(),
+                                       roll=(0.05, 0.2, 0.0)), sensors, seed=5)
+    for i in range(len(series)):
+        m = series.at(i)
+        est = ekf.step(m.t, imu=m.imu, depth=m.depth, mag=m.mag)
+    flat = est.flat(-1.0)
+    eta, eta_dot = est.filled((-1.0, -1.0), (-1.0, -1.0))
+    np.testing.assert_allclose(flat[:6], eta, rtol=1e-15)
+    np.testing.assert_allclose(flat[6:12], eta_dot, rtol=1e-12)
+    np.testing.assert_allclose(flat[14:18], est.eta_std[2:], rtol=1e-12)
+    np.testing.assert_allclose(flat[20:24], est.eta_dot_std[2:], rtol=1e-12)
+    np.testing.assert_allclose(est.eta_std[2:] ** 2, np.diag(est.eta_cov)[2:], rtol=1e-12)
+    np.testing.assert_allclose(est.eta_dot_std[2:] ** 2, np.diag(est.eta_dot_cov)[2:],
+                               rtol=1e-12)
+    assert flat[[0, 1, 6, 7, 12, 13, 18, 19]].tolist() == [-1.0] * 8

@@ -13,14 +13,18 @@ from estimation.config import (
     ACCEL_NOISE_DENSITY,
     GYRO_NOISE_DENSITY,
     DepthConfig,
+    EkfConfig,
     ImuConfig,
     MagnetometerConfig,
     SensorConfig,
 )
+from estimation.openloop import prescribed_motion
 from estimation.sensors import DepthSensor, Imu, Magnetometer, SensorSuite, channel_seed
 from satsta.config import ConfigError, Table
 from satsta.conventions import wrap_angle
+from satsta.kinematics import euler_rate_matrix, rotation
 from satsta.plant import SensorSignals, ideal_sensors
+from satsta.trajectory import nominal_depth_yaw
 
 G = 9.81
 LEVEL_AT_REST = np.array([0.0, 0.0, -G])
@@ -131,6 +135,36 @@ def test_direct_construction_is_validated_too() -> None:
         SensorConfig(magnetometer=MagnetometerConfig(rate=150.0))
     with pytest.raises(ConfigError, match=r"key 'sensors\.magnetometer\.hard_iron'"):
         MagnetometerConfig(hard_iron=(0.8, 0.8))
+
+
+def test_filter_config_validation_names_the_key() -> None:
+    with pytest.raises(ConfigError, match=r"unknown key 'estimator_tuning\.depth_nois'"):
+        EkfConfig.from_sensors(SensorConfig(), tuning={"depth_nois": 0.01})
+    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.depth_noise': expected a "
+                                          r"positive number, got 0"):
+        EkfConfig.from_sensors(SensorConfig(), tuning={"depth_noise": 0})
+    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.depth_noise'"):
+        EkfConfig.from_sensors(SensorConfig.from_mapping({"depth": {"noise": 0.0}}))
+    with pytest.raises(ConfigError, match=r"^EkfConfig: key 'estimator_tuning\.tilt_rate'"):
+        EkfConfig(tilt_rate=200.0)
+    with pytest.raises(ConfigError, match=r"^EkfConfig: key 'estimator_tuning\.filter_rate'"):
+        EkfConfig(filter_rate=200.0)
+    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.filter_rate': expected a "
+                                          r"positive number, got 0"):
+        EkfConfig.from_sensors(SensorConfig(), tuning={"filter_rate": 0})
+    # Rounded to an integer divisor of the IMU rate; from_sensors caps it at the IMU's.
+    assert EkfConfig(filter_rate=30.0).filter_decimation == 3
+    assert EkfConfig.from_sensors(SensorConfig.from_mapping(
+        {"imu": {"rate": 10.0}, "depth": {"rate": 5.0}, "magnetometer": {"rate": 5.0}})
+    ).filter_decimation == 1
+    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.reset_after': expected a "
+                                          r"whole number"):
+        EkfConfig(reset_after=2.5)
+    with pytest.raises(ConfigError, match=r"key 'estimator_tuning\.gate_probability'"):
+        EkfConfig.from_sensors(SensorConfig(), tuning={"gate_probability": 1.5})
+    cfg = EkfConfig.from_sensors(SensorConfig.from_mapping({"depth": {"noise": 0.02}}),
+                                 tuning={"reset_after": 5})
+    assert cfg.depth_noise == 0.02 and cfg.imu_rate == 100.0 and cfg.reset_after == 5
 
 
 # ------------------------------------------------------------------------ seeding
@@ -297,6 +331,39 @@ def test_ideal_sensors_defaults_are_the_plant_fmus(leonard) -> None:
     explicit = ideal_sensors(leonard, eta, np.zeros(6), np.zeros(6), np.zeros(3),
                              np.array([2e-5, 0.0, 4e-5]))
     np.testing.assert_array_equal(s.magnetic_field, explicit.magnetic_field)
+
+
+def test_prescribed_motion_is_self_consistent(leonard) -> None:
+    """The open-loop truth (estimation.openloop): its finite differences match its closed-form
+    rates and accelerations, and its specific force is ideal_sensors' on (η, ν, ν̇)."""
+    t = np.arange(2001) / 100.0
+    m = prescribed_motion(t, nominal_depth_yaw(), roll=(math.radians(3.0), 0.2, 0.0),
+                          pitch=(math.radians(2.0), 0.13, 1.0), gravity=9.81)
+    h = 0.01
+    for i in (150, 700, 1234):  # inside the depth and yaw moves
+        # Ṙ = R S(ω), the definition of the body rate.
+        r_dot = (rotation(*m.eta[i + 1, 3:]) - rotation(*m.eta[i - 1, 3:])) / (2 * h)
+        w = m.angular_rate[i]
+        s_w = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+        np.testing.assert_allclose(r_dot, rotation(*m.eta[i, 3:]) @ s_w, atol=2e-6)
+        np.testing.assert_allclose(
+            euler_rate_matrix(*m.eta[i, 3:5]) @ w, m.eta_dot[i, 3:], atol=1e-12
+        )
+        # ω̇ and the earth acceleration by central differences.
+        np.testing.assert_allclose(
+            (m.nu[i + 1, 3:] - m.nu[i - 1, 3:]) / (2 * h), m.nu_dot[i, 3:], atol=1e-5
+        )
+        np.testing.assert_allclose(
+            (m.eta_dot[i + 1, :3] - m.eta_dot[i - 1, :3]) / (2 * h), m.eta_ddot[i, :3], atol=1e-6
+        )
+        # The vectorised specific force is what ideal_sensors computes from (η, ν, ν̇).
+        s = ideal_sensors(leonard, m.eta[i], m.nu[i], m.nu_dot[i])
+        np.testing.assert_allclose(s.specific_force, m.specific_force[i], atol=1e-12)
+        np.testing.assert_allclose(s.angular_rate, m.angular_rate[i], atol=1e-15)
+        r = rotation(*m.eta[i, 3:])
+        np.testing.assert_allclose(
+            r @ m.specific_force[i] + [0, 0, 9.81], m.eta_ddot[i, :3], atol=1e-12
+        )
 
 
 # ------------------------------------------------------------- drawn in chunks
