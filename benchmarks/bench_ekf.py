@@ -1,9 +1,11 @@
-"""Cost of the navigation filter's steps: one predict and one update of each kind, in µs.
+"""Cost of the navigation filter's work: an epoch's prediction and update, a step between epochs.
 
 Run ``python benchmarks/bench_ekf.py`` (optionally ``--repeat N``). It prints
 figures; it asserts nothing. Each figure is the best of five timings of N calls
 on a filter warmed up on the nominal scenario, so that P and the state are
 realistic; the best-of-five is the least disturbed by other load on the machine.
+Timed in a loop of the same call, the figures are lower than inside a
+co-simulation, where other code runs between the calls.
 """
 
 from __future__ import annotations
@@ -44,6 +46,43 @@ def _warm_filter(seconds: float = 10.0) -> tuple[NavigationEKF, ImuSample, float
     return ekf, series.at(len(series) - 1).imu, float(t[-1])
 
 
+def filter_costs(n: int) -> list[tuple[str, float]]:
+    """µs per call of the filter's work on a warmed-up filter, best of five timings of ``n``."""
+    ekf, imu, _ = _warm_filter()
+    x, p = ekf.x.copy(), ekf.P.copy()
+    # The same state in a filter whose epochs are pushed off (no aiding, tilt
+    # and filter rates of 0.01 Hz): its steps only buffer, propagate is called here.
+    quiet = NavigationEKF(EkfConfig.from_sensors(SensorConfig(), tilt_rate=0.01,
+                                                 filter_rate=0.01), x0=x, P0=p)
+    clock = {"t": 0.0}
+    quiet.step(0.0, imu=imu)
+
+    def buffer_only(_i: int) -> None:
+        clock["t"] += 0.01
+        quiet.step(clock["t"], imu=imu)
+
+    def epoch_predict(_i: int) -> None:
+        for _ in range(5):
+            buffer_only(_i)
+        quiet.propagate()
+
+    def epoch_fuse(_i: int) -> None:
+        ekf.x, ekf.P = x.copy(), p.copy()
+        ekf.fuse(0.0, [ekf.depth_aiding(float(x[0])), ekf.heading_aiding(float(x[4])),
+                       ekf.tilt_aiding(imu.accel)])
+
+    est = ekf.estimate()
+    step_us = _best_us(buffer_only, n)
+    return [
+        ("step() between epochs (buffering)", step_us),
+        ("epoch prediction over 5 samples (Heun, F, Q, filterpy predict)",
+         _best_us(epoch_predict, n) - 5 * step_us),
+        ("epoch update, depth + heading + tilt (gate, stack, filterpy update)",
+         _best_us(epoch_fuse, n)),
+        ("Estimate.flat (the block's outputs, once per epoch)", _best_us(lambda _i: est.flat(), n)),
+    ]
+
+
 def main(argv: list[str] | None = None) -> None:
     """Print the per-call cost of the filter's operations.
 
@@ -55,35 +94,10 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=2000, help="calls per timing")
     n = parser.parse_args(argv).repeat
-
-    ekf, imu, t_end = _warm_filter()
+    rows = filter_costs(n)
     dt = 0.01
-    clock = {"t": t_end}
-
-    def predict(_i: int) -> None:
-        clock["t"] += dt
-        ekf.propagate(clock["t"], imu)
-
-    def step_predict_only(_i: int) -> None:
-        clock["t"] += dt
-        ekf.step(clock["t"], imu=imu)
-
-    z, psi = float(ekf.x[0]), float(ekf.x[4])
-    rows = [
-        ("predict (propagate: F, Q, Heun, P = F P F' + Q)", _best_us(predict, n)),
-        ("update depth (gate + filterpy update)", _best_us(lambda _i: ekf.update_depth(0, z), n)),
-        (
-            "update heading (gate + filterpy update)",
-            _best_us(lambda _i: ekf.update_heading(0, psi), n),
-        ),
-        (
-            "update tilt (2-D, gate + filterpy update)",
-            _best_us(lambda _i: ekf.update_tilt(0, imu.accel), n),
-        ),
-        ("step() predict only, with Estimate", _best_us(step_predict_only, n)),
-    ]
     # A full step as the co-simulation calls it, on the sensor schedule
-    # (IMU 100 Hz, depth and heading 20 Hz, tilt 20 Hz), from a fresh filter.
+    # (IMU 100 Hz; depth, heading, tilt and epochs 20 Hz), from a fresh filter.
     sensors = SensorConfig()
     suite = SensorSuite(sensors, seed=2)
     signals = SensorSignals(0.3, np.array([0.0, 0.0, -9.81]), np.zeros(3), np.zeros(3), 0.0)
@@ -91,12 +105,16 @@ def main(argv: list[str] | None = None) -> None:
     best = math.inf
     for _ in range(5):
         ekf2 = NavigationEKF(EkfConfig.from_sensors(sensors))
+        last = None
         t0 = time.perf_counter()
         for m in samples:
-            ekf2.step(m.t, imu=m.imu, depth=m.depth, mag=m.mag).flat()
+            est = ekf2.step(m.t, imu=m.imu, depth=m.depth, mag=m.mag)
+            if est is not last:
+                last = est
+                est.flat()
         best = min(best, time.perf_counter() - t0)
     mean_step = best / len(samples) * 1e6
-    rows.append(("step() + Estimate.flat() on the 100/20/20 Hz schedule, mean", mean_step))
+    rows.append(("step() + Estimate.flat() per epoch on the 100/20 Hz schedule, mean", mean_step))
 
     width = max(len(name) for name, _ in rows)
     print(f"NavigationEKF, {n} calls per timing (best of 5), µs per call")

@@ -1,27 +1,29 @@
-"""Cost of the estimator in the loop: the filter's steps, the real-time factor, where time goes.
+"""Cost of the estimator in the loop: the run with it against the run on truth, and where time goes.
 
 Run ``python benchmarks/bench_estimator.py`` (``--runs N`` timings per figure,
 ``--top K`` profile entries). It prints figures and asserts nothing:
 
-1. one filter predict and one update of each kind, µs (the functions of
-   ``bench_ekf.py``, on a filter warmed up on the nominal scenario);
-2. the real-time factor of the nominal scenario (60 s, Sat-STA) co-simulated
-   with the navigation block (sensors + EKF at the IMU rate) and without it,
-   the two alternating, best of ``--runs`` each, in wall-clock and in CPU time
-   (``time.process_time``, which a shared machine's other load disturbs
-   less), and their ratio (target: the run with the estimator no slower than
-   8× the run on truth); the nav block's cost per IMU step is the difference;
-   then, alternating with the run on truth too, filterpy's own ``predict`` and
-   ``update`` alone at the loop's rates (a predict per IMU step, three updates
-   every fifth: depth, heading, tilt) on fixed matrices, the part of the nav
-   block's cost that is filterpy's;
-3. where the time of one run with the estimator goes: the nav block (split into
-   the sensor models, the filter's prediction and updates, filterpy's own
-   predict and update inside them, the outputs and the block's own code)
-   measured by timers around each call, the FMI calls as the
-   C step loop clocks them (``Cosimulation.run(timing=True)``), the master's
-   loop being the rest; then cProfile's top entries by cumulative time inside
-   the nav block (the FMI calls run in C and do not show).
+1. the filter's work, µs per call (``bench_ekf.py``'s functions on a filter
+   warmed up on the nominal scenario): a step between epochs, an epoch's
+   prediction and its stacked update, the outputs;
+2. the nominal scenario (60 s, Sat-STA) co-simulated with the navigation block
+   (sensors at the IMU rate, the filter at its epochs) and without it, the two
+   alternating, best of ``--runs`` each, in wall-clock and in CPU time
+   (``time.process_time``, which a shared machine's other load disturbs less):
+   their ratio (target: the run with the estimator no slower than 8× the run
+   on truth) and the nav block's cost per IMU step, the difference; then,
+   alternating with the run on truth too, filterpy's own ``predict`` and
+   ``update`` alone at the loop's rates (one of each per 20 Hz epoch, the
+   update of the stacked 4-row measurement) on fixed matrices, the part of the
+   nav block's cost that is filterpy's;
+3. where the time of one run with the estimator goes: the nav block split into
+   the sensor models, the filter's steps, and within the epochs the prediction
+   (Heun, the Jacobians, F and Q, filterpy's predict) and the update (the
+   aiding samples, the gate and stack, filterpy's update), the outputs and the
+   block's own code, measured by timers around each call; the FMI calls as
+   the C step loop clocks them (``Cosimulation.run(timing=True)``), the
+   master's loop being the rest; then cProfile's top entries by cumulative
+   time inside the nav block (the FMI calls run in C and do not show).
 
 Figures are wall clock unless said otherwise: on a loaded machine they scatter;
 the best of several runs is the least disturbed.
@@ -48,46 +50,31 @@ from filterpy.kalman import ExtendedKalmanFilter
 from cosim.navigation import NAV_OUT
 from cosim.runner import EXTRA_SIGNALS, build_system, run_law
 from cosim.scenario import load_scenario
-from estimation import Estimate, NavigationEKF, SensorSuite
+from estimation import Estimate, NavigationEKF, SensorSuite, model
 
 #: The run with the estimator may take at most this many times the run on truth.
 TARGET_RATIO = 8.0
 SCENARIO, LAW = "nominal", "sat-sta"
 DOF6 = range(1, 7)
-# The timed parts of the nav block: (label, class, method).
-SENSORS = ("nav: sensors (SensorSuite.sample)", SensorSuite, "sample")
+# The timed parts of the nav block: (label, owner, attribute); nested labels are
+# indented, and their time is part of the row above them.
+SENSORS = ("nav: sensors (SensorSuite.sample_flat)", SensorSuite, "sample_flat")
 STEP = ("nav: EKF step (NavigationEKF.step)", NavigationEKF, "step")
-OUTPUTS = ("nav: outputs (Estimate.flat)", Estimate, "flat")
+OUTPUTS = ("nav: outputs (Estimate.flat, per epoch)", Estimate, "flat")
 PARTS = (
     SENSORS,
     STEP,
-    ("nav:   of which predict (_propagate)", NavigationEKF, "_propagate"),
-    ("nav:     of which filterpy's predict", ExtendedKalmanFilter, "predict"),
-    ("nav:   of which depth updates", NavigationEKF, "update_depth"),
-    ("nav:   of which heading updates", NavigationEKF, "update_heading"),
-    ("nav:   of which tilt updates", NavigationEKF, "update_tilt"),
-    ("nav:     of which filterpy's update", ExtendedKalmanFilter, "update"),
+    ("nav:   epoch prediction (propagate)", NavigationEKF, "propagate"),
+    ("nav:     Jacobians A, B", model, "jacobians"),
+    ("nav:     F, Q of the epoch", model, "transition"),
+    ("nav:     filterpy's predict", ExtendedKalmanFilter, "predict"),
+    ("nav:       of which Heun (predict_x)", NavigationEKF, "predict_x"),
+    ("nav:   tilt sample (tilt_aiding)", NavigationEKF, "tilt_aiding"),
+    ("nav:   epoch update (fuse)", NavigationEKF, "fuse"),
+    ("nav:     filterpy's update", ExtendedKalmanFilter, "update"),
+    ("nav:   the Estimate (estimate)", NavigationEKF, "estimate"),
     OUTPUTS,
 )
-
-
-def filter_costs(repeat: int) -> list[tuple[str, float]]:
-    """µs per call of one predict and one update of each kind (bench_ekf's method)."""
-    ekf, imu, t_end = bench_ekf._warm_filter()
-    clock = {"t": t_end}
-
-    def predict(_i: int) -> None:
-        clock["t"] += 0.01
-        ekf.propagate(clock["t"], imu)
-
-    z, psi = float(ekf.x[0]), float(ekf.x[4])
-    return [
-        ("predict (F, Q, Heun, P = F P F' + Q)", bench_ekf._best_us(predict, repeat)),
-        ("update depth", bench_ekf._best_us(lambda _i: ekf.update_depth(0, z), repeat)),
-        ("update heading", bench_ekf._best_us(lambda _i: ekf.update_heading(0, psi), repeat)),
-        ("update tilt (2-D)", bench_ekf._best_us(lambda _i: ekf.update_tilt(0, imu.accel),
-                                                 repeat)),
-    ]
 
 
 def best_times(fns: list[Callable[[], Any]], runs: int) -> list[tuple[float, float]]:
@@ -103,24 +90,22 @@ def best_times(fns: list[Callable[[], Any]], runs: int) -> list[tuple[float, flo
     return best
 
 
-def filterpy_alone(steps: int) -> Callable[[], None]:
-    """filterpy's predict and update at the loop's rates, on fixed F, Q, H and R."""
+def filterpy_alone(epochs: int) -> Callable[[], None]:
+    """filterpy's predict and update at the loop's rates, one of each per epoch, on fixed
+    F, Q, H (4 rows: depth, heading, tilt) and R."""
     rng = np.random.default_rng(0)
     root = rng.normal(size=(11, 11))
     p0 = 1e-3 * root @ root.T
     kf = ExtendedKalmanFilter(dim_x=11, dim_z=1)
     kf.x, kf.Q = np.zeros(11), 1e-8 * np.eye(11)
     kf.F = np.eye(11) + 1e-3 * rng.normal(size=(11, 11))
-    h1, r1, z1 = np.eye(11)[:1], np.array([[1e-4]]), np.zeros(1)
-    h2, r2, z2 = rng.normal(size=(2, 11)), 1e-3 * np.eye(2), np.zeros(2)
+    h, r, z = rng.normal(size=(4, 11)), 1e-3 * np.eye(4), np.zeros(4)
 
     def run() -> None:
-        for k in range(steps):
+        for _ in range(epochs):
             kf.P = p0
             kf.predict()
-            if k % 5 == 0:
-                for h, r, z in ((h1, r1, z1), (h1, r1, z1), (h2, r2, z2)):
-                    kf.update(z, lambda _x, h=h: h, lambda x, h=h: h @ x, R=r)
+            kf.update(z, lambda _x: h, lambda x: h @ x, R=r)
 
     return run
 
@@ -210,9 +195,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-profile", action="store_true", help="skip the cProfile listing")
     args = parser.parse_args(argv)
 
-    print(f"1. NavigationEKF, µs per call (best of 5 timings of {args.repeat} calls)")
-    for name, us in filter_costs(args.repeat):
-        print(f"   {name:<40} {us:8.1f}")
+    print(f"1. NavigationEKF, µs per call (best of 5 timings of {args.repeat} calls, in a loop)")
+    for name, us in bench_ekf.filter_costs(args.repeat):
+        print(f"   {name:<68} {us:8.1f}")
 
     s = load_scenario(SCENARIO)
     run_law(s, LAW, estimator="ekf")  # warm up: FMU extraction, imports, caches
@@ -235,11 +220,11 @@ def main(argv: list[str] | None = None) -> None:
           f"{1e6 * (TARGET_RATIO - 1.0) * t_truth / n_nav:.1f} µs")
 
     floor, truth = best_times(
-        [filterpy_alone(n_nav), lambda: run_law(s, LAW, estimator="none")], args.runs)
+        [filterpy_alone(n_nav // 5), lambda: run_law(s, LAW, estimator="none")], args.runs)
     c_floor, c_truth2 = floor[1], truth[1]
     print(f"   filterpy alone:        CPU time {c_floor:.3f} s, {1e6 * c_floor / n_nav:.1f} µs per "
           f"IMU step, {c_floor / c_truth2:.2f}x the run on truth (of the target's "
-          f"{TARGET_RATIO - 1.0:g}x for the nav block)")
+          f"{TARGET_RATIO - 1.0:g}x for the nav block; one predict and one update per epoch)")
 
     total, fmi, parts, calls = breakdown(args.runs)
     print(f"\n3. Where the time goes: one run with the estimator, timers around each call "

@@ -1,5 +1,11 @@
 """Navigation: sensor models and a filterpy EKF that estimates z, φ, θ, ψ and their rates.
 
+The IMU (100 Hz by default) drives the prediction; depth, heading and the
+accelerometer tilt (20 Hz) aid it. The filter steps at the aiding epochs: the
+IMU samples between two epochs are buffered, and each epoch makes one filterpy
+``predict`` across them and one ``update`` with the epoch's aiding samples
+stacked; between epochs the last epoch's estimate holds.
+
 The modules, one job each:
 
 * :mod:`estimation.config` — the ``[sensors]`` and ``[estimator_tuning]``
@@ -7,8 +13,9 @@ The modules, one job each:
 * :mod:`estimation.sensors` — the IMU, depth and magnetometer models, their
   random streams, and :class:`SensorSuite`, which samples all three on their
   schedules from :func:`satsta.plant.ideal_sensors`' signals;
-* :mod:`estimation.model` — the filter's state, f(x, u) with A and B, and h, H
-  per sensor;
+* :mod:`estimation.model` — the filter's state, f(x, u) with A and B, an
+  epoch's F and Q, and h, H per sensor;
+* :mod:`estimation.aiding` — aiding samples stacked into an epoch's measurement;
 * :mod:`estimation.ekf` — :class:`NavigationEKF`, the filter;
 * :mod:`estimation.estimate` — its output :class:`Estimate` and :class:`UpdateRecord`;
 * :mod:`estimation.openloop` — runs along a prescribed motion, NEES and NIS.
@@ -25,19 +32,21 @@ A level vehicle at rest 2 m deep, heading 0.5 rad:
 >>> ekf = NavigationEKF(EkfConfig.from_sensors(sensors, gravity=9.81))
 >>> at_rest = SensorSignals(depth=2.0, specific_force=np.array([0.0, 0.0, -9.81]),
 ...                         angular_rate=np.zeros(3), magnetic_field=np.zeros(3), heading=0.5)
->>> for k in range(200):
+>>> for k in range(201):
 ...     m = suite.sample(k / 100, at_rest)
 ...     est = ekf.step(m.t, imu=m.imu, depth=m.depth, mag=m.mag)
->>> print(f"z = {est.eta[2]:.2f} m, yaw = {est.eta[5]:.1f} rad")
-z = 2.00 m, yaw = 0.5 rad
+>>> print(f"t = {est.t:.2f} s: z = {est.eta[2]:.2f} m, yaw = {est.eta[5]:.1f} rad")
+t = 2.00 s: z = 2.00 m, yaw = 0.5 rad
 """
 
+from estimation.aiding import Aiding
 from estimation.config import DepthConfig, EkfConfig, ImuConfig, MagnetometerConfig, SensorConfig
 from estimation.ekf import NavigationEKF
 from estimation.estimate import Estimate, UpdateRecord
 from estimation.sensors import ImuSample, Measurements, SensorSuite
 
 __all__ = [
+    "Aiding",
     "DepthConfig",
     "EkfConfig",
     "Estimate",

@@ -71,7 +71,7 @@ from estimation.sensors import ImuSample
 from satsta.conventions import wrap_angle
 from satsta.kinematics import PITCH_MARGIN, PitchSingularityError
 
-__all__ = ["Aiding", "NavigationEKF"]
+__all__ = ["NavigationEKF"]
 
 _SENSORS = ("depth", "heading", "tilt")
 # What reset_channel re-initialises per channel: (state, config field of its σ).
