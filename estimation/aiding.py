@@ -157,6 +157,7 @@ def _block_diagonal(blocks: Sequence[Any], n: int) -> NDArray[np.float64]:
     rows, i = [], 0
     for b in blocks:
         m = len(b)
-        rows += ([0.0] * i + [float(v) for v in row] + [0.0] * (n - i - m) for row in b)
+        before, after = [0.0] * i, [0.0] * (n - i - m)
+        rows += [before + list(row) + after for row in b]
         i += m
-    return np.array(rows)
+    return np.array(rows, dtype=float)

@@ -331,12 +331,11 @@ def angle_residual(z: ArrayLike, hx: ArrayLike,
     A residual for filterpy's ``update``, of one sensor's or of several stacked.
     """
     y = np.subtract(z, hx)
-    part = y if angles is None else y[angles]
-    if all(-_PI < v <= _PI for v in part.tolist()):
-        return y  # the usual case, at a fraction of wrap_angle's cost
+    if all(-_PI < v <= _PI for v in y.tolist()):
+        return y  # nothing to wrap, the usual case: at a fraction of wrap_angle's cost
     if angles is None:
         return np.asarray(wrap_angle(y), dtype=float)
-    y[angles] = wrap_angle(part)
+    y[angles] = wrap_angle(y[angles])
     return y
 
 
