@@ -87,12 +87,9 @@ class Stacked(NamedTuple):
         """Each sample's NIS y_iᵀ S_i⁻¹ y_i, S_i its block of S = H P Hᵀ + R, P the prior."""
         s = (np.dot(self.h, np.dot(p, self.h.T)) + self.r).tolist()
         y = np.subtract(self.z, self.hx).tolist()
-        out = []
-        for i, k in self.spans:
-            if self.angles[i]:
-                y[i:k] = [v if -math.pi < v <= math.pi else wrap_angle(v) for v in y[i:k]]
-            out.append(_nis(y, s, i, k))
-        return out
+        if not all(-math.pi < v <= math.pi for v in y):
+            y = [wrap_angle(v) if a else v for v, a in zip(y, self.angles, strict=True)]
+        return [_nis(y, s, i, k) for i, k in self.spans]
 
     def subset(self, keep: Sequence[bool]) -> Stacked:
         """The stack of the samples flagged in ``keep`` only."""
@@ -131,8 +128,8 @@ def stack(aiding: Sequence[Aiding], x: NDArray[np.float64]) -> Stacked:
     """The samples ``aiding`` (at least one) stacked at the state ``x``."""
     spans, angles, residual = _layout(aiding)
     z = [v for a in aiding for v in a.z]
-    return Stacked(np.array(z), np.concatenate([a.sensor.h(x, *a.args) for a in aiding]),
-                   np.concatenate([a.sensor.jacobian(x, *a.args) for a in aiding]),
+    hx, h = zip(*[a.sensor.linearize(x, *a.args) for a in aiding], strict=True)
+    return Stacked(np.array(z), np.concatenate(hx), np.concatenate(h),
                    _block_diagonal([a.R for a in aiding], len(z)), spans, angles, residual)
 
 

@@ -58,7 +58,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -344,16 +344,25 @@ class MeasurementModel(NamedTuple):
 
     ``h`` returns shape (m,), ``jacobian`` (m, 11); ``angle`` marks a sensor
     whose every entry is an angle, so that its residual z − h is wrapped.
+    ``both``, when given, returns (h, H) at once, sharing their work.
     """
 
     name: str
     h: Callable[..., NDArray[np.float64]]
     jacobian: Callable[..., NDArray[np.float64]]
     angle: bool = False
+    both: Callable[..., tuple[NDArray[np.float64], NDArray[np.float64]]] | None = None
 
     def residual(self, z: ArrayLike, hx: ArrayLike) -> NDArray[np.float64]:
         """z − h(x), wrapped for an angle sensor."""
         return angle_residual(z, hx) if self.angle else np.subtract(z, hx)
+
+    def linearize(self, x: NDArray[np.float64],
+                  *args: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """h(x) and H(x)."""
+        if self.both is not None:
+            return self.both(x, *args)
+        return self.h(x, *args), self.jacobian(x, *args)
 
 
 def _unit_rows(*indices: int) -> NDArray[np.float64]:
@@ -367,8 +376,8 @@ _H_HEADING = _unit_rows(IPSI)
 
 
 def depth_h(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """h(x) = z."""
-    return x[IZ : IZ + 1].copy()
+    """h(x) = z (a view of x)."""
+    return x[IZ : IZ + 1]
 
 
 def depth_jacobian(x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -377,8 +386,8 @@ def depth_jacobian(x: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def heading_h(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """h(x) = ψ."""
-    return x[IPSI : IPSI + 1].copy()
+    """h(x) = ψ (a view of x)."""
+    return x[IPSI : IPSI + 1]
 
 
 def heading_jacobian(x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -449,8 +458,12 @@ def tilt_h(x: NDArray[np.float64], gravity: float) -> NDArray[np.float64]:
 _H_TILT_AT = np.ravel_multi_index(([0] * 5 + [1] * 5, [IPHI, ITHETA, 5, 6, 7] * 2), (2, DIM_X))
 
 
-def tilt_h_jacobian(x: NDArray[np.float64], gravity: float) -> NDArray[np.float64]:
-    """H = G(f̂) ∂f̂/∂x (2×11): G ∂f̂/∂φ, G ∂f̂/∂θ in the φ, θ columns, G itself on b_a."""
+def tilt_h_and_jacobian(x: NDArray[np.float64],
+                        gravity: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """h(x) of :func:`tilt_h` and H = G(f̂) ∂f̂/∂x (2×11), from one f̂.
+
+    H holds G ∂f̂/∂φ and G ∂f̂/∂θ in the φ, θ columns and G itself on b_a.
+    """
     f_hat, (d_phi, d_theta) = _reading_at_rest(x, gravity)
     entries: list[float] = []
     for g0, g1, g2 in _tilt_rows(f_hat):
@@ -458,9 +471,14 @@ def tilt_h_jacobian(x: NDArray[np.float64], gravity: float) -> NDArray[np.float6
                     g0 * d_theta[0] + g1 * d_theta[1] + g2 * d_theta[2], g0, g1, g2)
     h = np.zeros(2 * DIM_X)
     h[_H_TILT_AT] = entries
-    return h.reshape(2, DIM_X)
+    return tilt(f_hat), h.reshape(2, DIM_X)
+
+
+def tilt_h_jacobian(x: NDArray[np.float64], gravity: float) -> NDArray[np.float64]:
+    """H of :func:`tilt_h_and_jacobian`."""
+    return tilt_h_and_jacobian(x, gravity)[1]
 
 
 DEPTH = MeasurementModel("depth", depth_h, depth_jacobian)
 HEADING = MeasurementModel("heading", heading_h, heading_jacobian, angle=True)
-TILT = MeasurementModel("tilt", tilt_h, tilt_h_jacobian, angle=True)
+TILT = MeasurementModel("tilt", tilt_h, tilt_h_jacobian, angle=True, both=tilt_h_and_jacobian)
