@@ -51,9 +51,9 @@ def filter_costs(n: int) -> list[tuple[str, float]]:
     ekf, imu, _ = _warm_filter()
     x, p = ekf.x.copy(), ekf.P.copy()
     # The same state in a filter whose epochs are pushed off (no aiding, tilt
-    # and filter rates of 0.01 Hz): its steps only buffer, propagate is called here.
-    quiet = NavigationEKF(EkfConfig.from_sensors(SensorConfig(), tilt_rate=0.01,
-                                                 filter_rate=0.01), x0=x, P0=p)
+    # and filter rates of 1e-6 Hz): its steps only buffer, propagate is called here.
+    quiet = NavigationEKF(EkfConfig.from_sensors(SensorConfig(), tilt_rate=1e-6,
+                                                 filter_rate=1e-6), x0=x, P0=p)
     clock = {"t": 0.0}
     quiet.step(0.0, imu=imu)
 
