@@ -129,6 +129,19 @@ class Cosimulation:
         self._interrupted = False
         self.fmi_seconds = 0.0
 
+    def source_of(self, target: str) -> str:
+        """The signal that feeds the input ``target`` (``"block.variable"``).
+
+        Raises
+        ------
+        KeyError
+            If ``target`` is no connected input.
+        """
+        try:
+            return self.layout[self._sources[target]]
+        except KeyError:
+            raise KeyError(f"{target!r} is no connected input") from None
+
     # ---- running -----------------------------------------------------------
 
     def run(self, t_final: float, progress: Callable[[float], None] | None = None, *,

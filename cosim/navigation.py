@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim.master import PythonBlock
+from cosim.blocks import PythonBlock
 from estimation import EkfConfig, Estimate, NavigationEKF, SensorConfig, SensorSuite
 from satsta.config import Table
 

@@ -132,7 +132,7 @@ def test_controller_inputs_come_from_the_filter():
     sim = build_system(load_scenario("nominal"), estimator="ekf")
     for i in range(1, 7):
         for p, q in (("eta", "eta_hat"), ("eta_dot", "eta_hat_dot")):
-            assert sim.layout[sim._sources[f"ctrl.{p}[{i}]"]] == f"nav.{q}[{i}]"
+            assert sim.source_of(f"ctrl.{p}[{i}]") == f"nav.{q}[{i}]"
 
 
 def test_depth_sensor_offset_shifts_the_true_depth():

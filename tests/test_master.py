@@ -269,3 +269,11 @@ def test_jacobi_gives_a_table_block_s_consumers_its_previous_row():
     np.testing.assert_array_equal(gs["b.z"], gs["a.y"])
     np.testing.assert_array_equal(jac["a.y"], gs["a.y"])
     np.testing.assert_array_equal(jac["b.z"][1:-1], jac["a.y"][:-2])
+
+
+def test_source_of_names_what_feeds_an_input(leonard, gains):
+    sim, _ = _system(leonard, gains, "sat-sta")
+    assert sim.source_of(f"ctrl.{REF[0]}") == f"ref.{REF[0]}"
+    assert sim.source_of(f"plant.{TAU[2]}") == f"ctrl.{TAU[2]}"
+    with pytest.raises(KeyError, match="no connected input"):
+        sim.source_of("plant.nosuch")
